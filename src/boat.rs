@@ -1,0 +1,430 @@
+//! The paper's minimal simulation model, the "virtual boat" (§4, eqs 16–25).
+//!
+//! Legs that stay in contact or push/pull while in contact (transitions 1→1, 2→2, 1→2,
+//! 2→1) make forces; legs in the air or in transition (code 3 or 4 at t or t+1) are
+//! ignored. Each side's forces combine Coulomb-like (eq 18); the sides make a propulsion
+//! force F and a moment M (eqs 19–20), and the body moves like a rowing boat (eqs 21–25).
+//! Δv is in centimetres and Δθ in degrees (DESIGN.md §4); the pose is in metres/radians.
+
+use rand::RngCore;
+use serde::{Deserialize, Serialize};
+
+use crate::action::{Command, Leg, LegAction, N_LEGS};
+use crate::body::{Body, Observation, Pose};
+use crate::robot::RobotSpec;
+use crate::stability::{is_stable, MarginTable};
+
+/// Which way a positive moment turns the body.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum TurnConvention {
+    /// Eq (20) as printed, M = F^l − F^r, positive M turns left (reproduces Examples 2–4
+    /// literally, although left legs pushing forward physically turn the body right).
+    #[default]
+    Paper,
+    /// M = F^r − F^l: the side that pushes harder turns the body toward the other side.
+    Physical,
+}
+
+/// Parameters of the boat model (paper §4). Defaults: the paper's "rubber foot on the
+/// linoleum" values.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BoatParams {
+    /// p > 0: elementary propulsion force of a leg moving in contact (eq 16). Default 2.0.
+    pub p: f64,
+    /// q > 0: elementary resisting force of a fixed leg in contact (eq 17). Default 1.0.
+    pub q: f64,
+    /// c_v: linear compliance, cm per force unit (eq 21). Default 0.5.
+    pub c_v: f64,
+    /// c_θ: rotational compliance, degrees per force unit (eq 22). Default 0.87.
+    pub c_theta: f64,
+    /// Sign of the moment (eq 20). Default `paper`.
+    pub turn: TurnConvention,
+    /// Smallest stability margin (m) counted as strictly inside the support polygon.
+    /// Default 1e-6 (a centre of mass on an edge is unstable).
+    pub min_margin: f64,
+}
+
+impl Default for BoatParams {
+    fn default() -> Self {
+        BoatParams {
+            p: 2.0,
+            q: 1.0,
+            c_v: 0.5,
+            c_theta: 0.87,
+            turn: TurnConvention::Paper,
+            min_margin: 1e-6,
+        }
+    }
+}
+
+impl BoatParams {
+    /// Check ranges; the message names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, v) in [("p", self.p), ("q", self.q)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("boat.{name} must be a finite number > 0, got {v}"));
+            }
+        }
+        for (name, v) in [
+            ("c_v", self.c_v),
+            ("c_theta", self.c_theta),
+            ("min_margin", self.min_margin),
+        ] {
+            if !v.is_finite() {
+                return Err(format!("boat.{name} must be finite, got {v}"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Transition counts of one side: n_ij legs went from state i to state j (i, j ∈ {1, 2}).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct SideCounts {
+    pub n11: u32,
+    pub n12: u32,
+    pub n21: u32,
+    pub n22: u32,
+}
+
+impl SideCounts {
+    /// Count the contact transitions of the legs of one side between two commands.
+    pub fn between(from: &Command, to: &Command, left: bool) -> Self {
+        let mut c = SideCounts::default();
+        for leg in Leg::ALL.into_iter().filter(|l| l.is_left() == left) {
+            match (from.leg(leg), to.leg(leg)) {
+                (LegAction::ForwardDown, LegAction::ForwardDown) => c.n11 += 1,
+                (LegAction::ForwardDown, LegAction::BackDown) => c.n12 += 1,
+                (LegAction::BackDown, LegAction::ForwardDown) => c.n21 += 1,
+                (LegAction::BackDown, LegAction::BackDown) => c.n22 += 1,
+                _ => {} // a leg in the air or in transition does not propel (§4)
+            }
+        }
+        c
+    }
+}
+
+/// Eqs (16)–(18): the total driving force of one side.
+pub fn side_force(c: SideCounts, p: f64, q: f64) -> f64 {
+    let f_drv = p * (c.n12 as f64 - c.n21 as f64); // eq 16
+    let f_res = q * (c.n11 + c.n22) as f64; // eq 17
+    if f_drv > f_res {
+        f_drv - f_res // eq 18, first case
+    } else if f_drv < -f_res {
+        f_drv + f_res // eq 18, second case
+    } else {
+        0.0 // |f_drv| ≤ f_res: no motion
+    }
+}
+
+/// The result of one boat step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoatMotion {
+    /// Total propulsion force, eq (19).
+    pub f: f64,
+    /// Moment, eq (20) in the chosen convention.
+    pub m: f64,
+    /// Linear displacement along the body axis, cm (eq 21).
+    pub dv_cm: f64,
+    /// Rotational displacement, degrees (eq 22).
+    pub dtheta_deg: f64,
+}
+
+/// Eqs (19)–(22) for a transition of the whole robot.
+pub fn motion(from: &Command, to: &Command, params: &BoatParams) -> BoatMotion {
+    let fl = side_force(SideCounts::between(from, to, true), params.p, params.q);
+    let fr = side_force(SideCounts::between(from, to, false), params.p, params.q);
+    let f = fl + fr; // eq 19
+    let m = match params.turn {
+        TurnConvention::Paper => fl - fr, // eq 20
+        TurnConvention::Physical => fr - fl,
+    };
+    BoatMotion {
+        f,
+        m,
+        dv_cm: params.c_v * f,         // eq 21
+        dtheta_deg: params.c_theta * m, // eq 22
+    }
+}
+
+/// Eqs (23)–(25): the pose at t+1. The heading used is θ(t), as printed.
+pub fn advance(pose: Pose, m: &BoatMotion) -> Pose {
+    let dv = m.dv_cm / 100.0;
+    Pose {
+        x: pose.x + dv * pose.theta.cos(),
+        y: pose.y + dv * pose.theta.sin(),
+        theta: pose.theta + m.dtheta_deg.to_radians(),
+    }
+}
+
+/// One step of the boat as the CLI's `boat` command reports it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoatStep {
+    pub motion: BoatMotion,
+    pub pose: Pose,
+    pub stable: bool,
+    pub margin: Option<f64>,
+}
+
+/// The boat model as a [`Body`]: stability from the robot geometry, motion from eqs 16–25.
+///
+/// An unstable command is a fall: the body does not move and the legs return to the
+/// configuration they had (the robot is caught and reset to its last stable stance), so
+/// the next transition starts from a stable configuration as §4 assumes.
+#[derive(Clone, Debug)]
+pub struct BoatModel {
+    params: BoatParams,
+    margins: MarginTable,
+    command: Command,
+    pose: Pose,
+}
+
+impl BoatModel {
+    pub fn new(robot: RobotSpec, params: BoatParams) -> Self {
+        BoatModel {
+            params,
+            margins: MarginTable::new(robot),
+            command: Command::STANDING,
+            pose: Pose::default(),
+        }
+    }
+
+    pub fn params(&self) -> &BoatParams {
+        &self.params
+    }
+
+    /// The current configuration.
+    pub fn command(&self) -> Command {
+        self.command
+    }
+
+    /// The current pose.
+    pub fn pose(&self) -> Pose {
+        self.pose
+    }
+
+    /// Stability margin of a configuration (cached).
+    pub fn margin(&mut self, command: &Command) -> Option<f64> {
+        self.margins.margin(command)
+    }
+
+    /// Put the body at `pose` in `command` without checking stability.
+    pub fn place(&mut self, command: Command, pose: Pose) {
+        self.command = command;
+        self.pose = pose;
+    }
+
+    /// Execute one command and return the full step record.
+    pub fn step(&mut self, to: &Command) -> BoatStep {
+        let margin = self.margins.margin(to);
+        let stable = is_stable(margin, self.params.min_margin);
+        if !stable {
+            let none = BoatMotion {
+                f: 0.0,
+                m: 0.0,
+                dv_cm: 0.0,
+                dtheta_deg: 0.0,
+            };
+            return BoatStep {
+                motion: none,
+                pose: self.pose,
+                stable,
+                margin,
+            };
+        }
+        let m = motion(&self.command, to, &self.params);
+        self.pose = advance(self.pose, &m);
+        self.command = *to;
+        BoatStep {
+            motion: m,
+            pose: self.pose,
+            stable,
+            margin,
+        }
+    }
+
+    fn observe(&self, stable: bool, margin: Option<f64>) -> Observation {
+        let mut contacts = [false; N_LEGS];
+        for (c, a) in contacts.iter_mut().zip(self.command.0) {
+            *c = a.is_down();
+        }
+        Observation {
+            joints_deg: self.command.joint_angles_deg(),
+            pose: Some(self.pose),
+            contacts,
+            stable,
+            margin,
+        }
+    }
+}
+
+impl Body for BoatModel {
+    type Error = std::convert::Infallible;
+
+    fn reset(&mut self, command: &Command, pose: Pose) -> Result<Observation, Self::Error> {
+        self.place(*command, pose);
+        let margin = self.margins.margin(command);
+        Ok(self.observe(is_stable(margin, self.params.min_margin), margin))
+    }
+
+    fn execute(
+        &mut self,
+        command: &Command,
+        _rng: &mut dyn RngCore,
+    ) -> Result<Observation, Self::Error> {
+        let s = self.step(command);
+        Ok(self.observe(s.stable, s.margin))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn counts(n11: u32, n12: u32, n21: u32, n22: u32) -> SideCounts {
+        SideCounts { n11, n12, n21, n22 }
+    }
+
+    fn paper_fm(l: SideCounts, r: SideCounts, p: f64, q: f64) -> (f64, f64) {
+        let fl = side_force(l, p, q);
+        let fr = side_force(r, p, q);
+        (fl + fr, fl - fr)
+    }
+
+    const P: f64 = 2.0;
+    const Q: f64 = 1.0;
+
+    #[test]
+    fn example_1_pure_translation() {
+        let (f, m) = paper_fm(counts(0, 4, 0, 0), counts(0, 4, 0, 0), P, Q);
+        assert_eq!((f, m), (8.0 * P, 0.0));
+    }
+
+    #[test]
+    fn example_2_pure_rotation_left() {
+        let (f, m) = paper_fm(counts(0, 4, 0, 0), counts(0, 0, 4, 0), P, Q);
+        assert_eq!((f, m), (0.0, 8.0 * P));
+    }
+
+    #[test]
+    fn example_3_forward_and_right() {
+        let (f, m) = paper_fm(counts(4, 0, 0, 0), counts(0, 4, 0, 0), P, Q);
+        assert_eq!((f, m), (4.0 * P, -4.0 * P));
+    }
+
+    #[test]
+    fn example_4_all_three_regimes() {
+        let l = counts(2, 0, 2, 0);
+        let r = counts(1, 2, 0, 0);
+        // p ≤ q/2: no motion (boundary included).
+        assert_eq!(paper_fm(l, r, 0.5, 1.0), (0.0, 0.0));
+        assert_eq!(paper_fm(l, r, 0.3, 1.0), (0.0, 0.0));
+        // q/2 < p ≤ q: F = 2p − q, M = q − 2p (boundary p = q included).
+        for p in [0.75, 1.0] {
+            let (f, m) = paper_fm(l, r, p, 1.0);
+            assert_eq!((f, m), (2.0 * p - 1.0, 1.0 - 2.0 * p), "p={p}");
+        }
+        // p > q: F = q, M = 3q − 4p.
+        for (p, q) in [(2.0, 1.0), (1.5, 1.0), (3.0, 2.0)] {
+            assert_eq!(paper_fm(l, r, p, q), (q, 3.0 * q - 4.0 * p), "p={p} q={q}");
+        }
+    }
+
+    #[test]
+    fn eq18_is_coulomb_like_in_both_directions() {
+        // Driving exactly equal to resisting: no motion.
+        assert_eq!(side_force(counts(2, 1, 0, 0), 2.0, 1.0), 0.0);
+        assert_eq!(side_force(counts(2, 0, 1, 0), 2.0, 1.0), 0.0);
+        assert_eq!(side_force(counts(0, 3, 0, 1), 2.0, 1.0), 5.0);
+        assert_eq!(side_force(counts(0, 0, 3, 1), 2.0, 1.0), -5.0);
+    }
+
+    #[test]
+    fn transitions_through_the_air_do_not_count() {
+        let from: Command = "12341234".parse().unwrap();
+        let to: Command = "23412341".parse().unwrap();
+        // 1→2 propels; 2→3, 3→4, 4→1 involve a lifted state.
+        let l = SideCounts::between(&from, &to, true);
+        assert_eq!(l, counts(0, 1, 0, 0));
+    }
+
+    #[test]
+    fn examples_from_commands_match_counts() {
+        let p = BoatParams::default();
+        let m = motion(
+            &"11111111".parse().unwrap(),
+            &"22222222".parse().unwrap(),
+            &p,
+        );
+        assert_eq!((m.f, m.m), (16.0, 0.0));
+        assert_eq!(m.dv_cm, 8.0); // eq 21: 0.5 × 16
+        let m = motion(
+            &"11112222".parse().unwrap(),
+            &"22221111".parse().unwrap(),
+            &p,
+        );
+        assert_eq!((m.f, m.m), (0.0, 16.0));
+        assert!((m.dtheta_deg - 13.92).abs() < 1e-12); // eq 22: 0.87 × 16
+        let m = motion(
+            &"11111111".parse().unwrap(),
+            &"11112222".parse().unwrap(),
+            &p,
+        );
+        assert_eq!((m.f, m.m), (8.0, -8.0));
+        let m = motion(
+            &"22111113".parse().unwrap(),
+            &"11112214".parse().unwrap(),
+            &p,
+        );
+        assert_eq!((m.f, m.m), (Q, 3.0 * Q - 4.0 * P));
+    }
+
+    #[test]
+    fn physical_convention_flips_only_the_moment() {
+        let paper = BoatParams::default();
+        let phys = BoatParams {
+            turn: TurnConvention::Physical,
+            ..BoatParams::default()
+        };
+        let (a, b): (Command, Command) = ("11111111".parse().unwrap(), "11112222".parse().unwrap());
+        let mp = motion(&a, &b, &paper);
+        let mq = motion(&a, &b, &phys);
+        assert_eq!(mp.f, mq.f);
+        assert_eq!(mp.m, -mq.m);
+        // Right legs pushing: physically the body turns left (counter-clockwise).
+        assert!(mq.dtheta_deg > 0.0);
+    }
+
+    #[test]
+    fn eqs_23_to_25_use_the_old_heading() {
+        let m = BoatMotion {
+            f: 0.0,
+            m: 0.0,
+            dv_cm: 10.0,
+            dtheta_deg: 90.0,
+        };
+        let p = advance(Pose { x: 1.0, y: 2.0, theta: 0.0 }, &m);
+        assert!((p.x - 1.1).abs() < 1e-15);
+        assert_eq!(p.y, 2.0);
+        assert!((p.theta - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
+        let q = advance(p, &m);
+        assert!((q.x - 1.1).abs() < 1e-15);
+        assert!((q.y - 2.1).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_fall_neither_moves_nor_changes_configuration() {
+        let mut b = BoatModel::new(RobotSpec::oct1b(), BoatParams::default());
+        b.place(Command::STANDING, Pose::default());
+        let s = b.step(&"11113333".parse().unwrap());
+        assert!(!s.stable);
+        assert_eq!(s.pose, Pose::default());
+        assert_eq!(b.command(), Command::STANDING);
+        let s = b.step(&"22222222".parse().unwrap());
+        assert!(s.stable);
+        assert!((s.pose.x - 0.08).abs() < 1e-15);
+        assert_eq!(b.command().to_string(), "22222222");
+    }
+}

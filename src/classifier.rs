@@ -1,0 +1,735 @@
+//! The learning classifier system of the paper (§2, eqs 1–15) in continuous state and
+//! action spaces, with the decisions of DESIGN.md §3.
+//!
+//! Rules are stored column-wise (one contiguous array per field) so that the matching
+//! loop over all rules — the hot loop — reads memory in order and vectorizes. Row 0 is
+//! always the one indefinite rule (W = 0); every other row is a definite rule.
+//!
+//! Order within one step (the same for every body):
+//! 1. [`ClassifierSystem::decide`]: update the sensor ranges d_k with X, match every rule
+//!    (eqs 3–4), pick the winner by the weighted Boltzmann distribution (eq 5); the
+//!    indefinite winner draws a random command.
+//! 2. The body executes the command; the task classifies the outcome.
+//! 3. [`ClassifierSystem::reinforce`]: push the winner on the chain; bucket brigade from the
+//!    winner to the previous winner with the utilities as they were when the winner fired
+//!    (eqs 7–8); direct payoff along the chain (eq 6); taxation of a definite winner (eq 9);
+//!    evaporation of all rules on reaching the goal (eq 10); reproduction unless the step
+//!    went back or fell (eqs 11–15); removal of definite rules below u_min.
+
+use rand::{Rng, RngCore};
+use serde::{Deserialize, Serialize};
+
+use crate::action::{Command, LegAction, N_JOINTS, N_LEGS};
+use crate::task::Event;
+
+/// n_s, the number of sensors.
+pub const N_S: usize = N_JOINTS;
+/// A sensor vector X, or a rule's V or W.
+pub type SensorVec = [f64; N_S];
+
+/// How the indefinite rule's utility evolves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum IndefiniteUtility {
+    /// Updated like any rule's (payoff, bucket brigade, evaporation), tax-free. Default.
+    #[default]
+    Learned,
+    /// Frozen at u0 (for comparison; DESIGN.md §3 found it rarely learns).
+    Frozen,
+}
+
+/// Who a punishment reaches.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum PunishScope {
+    /// Spread back along the winner chain like a reward (eq 6). Default.
+    #[default]
+    Chain,
+    /// The current winner only.
+    Winner,
+}
+
+/// Parameters of the classifier system, named after the paper's symbols. Defaults are
+/// the paper's §5 values.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ClassifierParams {
+    /// P for the global reward (reaching the goal). Default 5.
+    pub global_reward: f64,
+    /// P for the local reward (forward motion). Default 5.
+    pub local_reward: f64,
+    /// Punishment as a fraction of the punished rule's own utility: P = −f·u. Default 0.05.
+    pub punishment_fraction: f64,
+    /// u0: utility of the indefinite rule at the start. Default 10.
+    pub u0: f64,
+    /// u_min: definite rules whose utility falls below it are removed. Default 9.5.
+    pub u_min: f64,
+    /// c_f: tax rate of a definite winner (eq 9). Default 0.015.
+    pub c_f: f64,
+    /// γ: discount of the payoff along the winner chain (eq 6), 0 < γ < 1. Default 0.8.
+    pub gamma: f64,
+    /// κ: bucket brigade hand-over rate (eq 8), κ ∈ [0, 1]. Default 0.1.
+    pub kappa: f64,
+    /// η: evaporation rate on reaching the goal (eq 10), η < 1. Default 0.98.
+    pub eta: f64,
+    /// T: selection temperature (eq 5). Default 3.
+    pub temperature: f64,
+    /// T_m: matching constant (eq 4). Default 100.
+    pub t_m: f64,
+    /// T_r: reproduction threshold constant (eq 13). Default 0.5.
+    pub t_r: f64,
+    /// N: depth of the winner chain for profit sharing (eq 6); the payoff reaches the
+    /// current winner and the N previous ones. Not given in the paper. Default 8: two
+    /// cycles of the four Table 1 leg actions (back-down, lift, swing, lower), so a reward
+    /// for a propulsive step reaches every rule of the cycles that set it up (γ⁸ = 0.17).
+    /// In a sweep over 60 seeds (docs/interpretations.md) N = 8 learned in 59, N = 5 in 55.
+    pub chain_depth: usize,
+    /// λ used for the indefinite rule in eq (5) only (its W = 0 would give 0). Default 1.
+    pub indefinite_lambda: f64,
+    /// How the indefinite rule's utility evolves. Default `learned`.
+    pub indefinite_utility: IndefiniteUtility,
+    /// Who a punishment reaches. Default `chain`.
+    pub punish: PunishScope,
+}
+
+impl Default for ClassifierParams {
+    fn default() -> Self {
+        ClassifierParams {
+            global_reward: 5.0,
+            local_reward: 5.0,
+            punishment_fraction: 0.05,
+            u0: 10.0,
+            u_min: 9.5,
+            c_f: 0.015,
+            gamma: 0.8,
+            kappa: 0.1,
+            eta: 0.98,
+            temperature: 3.0,
+            t_m: 100.0,
+            t_r: 0.5,
+            chain_depth: 8,
+            indefinite_lambda: 1.0,
+            indefinite_utility: IndefiniteUtility::Learned,
+            punish: PunishScope::Chain,
+        }
+    }
+}
+
+impl ClassifierParams {
+    /// Check ranges; the message names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        let finite = [
+            ("global_reward", self.global_reward),
+            ("local_reward", self.local_reward),
+            ("punishment_fraction", self.punishment_fraction),
+            ("u0", self.u0),
+            ("u_min", self.u_min),
+            ("c_f", self.c_f),
+            ("gamma", self.gamma),
+            ("kappa", self.kappa),
+            ("eta", self.eta),
+            ("temperature", self.temperature),
+            ("t_m", self.t_m),
+            ("t_r", self.t_r),
+            ("indefinite_lambda", self.indefinite_lambda),
+        ];
+        for (name, v) in finite {
+            if !v.is_finite() {
+                return Err(format!("classifier.{name} must be finite, got {v}"));
+            }
+        }
+        let check = |ok: bool, name: &str, rule: &str, v: f64| {
+            if ok {
+                Ok(())
+            } else {
+                Err(format!("classifier.{name} must be {rule}, got {v}"))
+            }
+        };
+        check(self.u0 > 0.0, "u0", "> 0", self.u0)?;
+        check(self.u_min >= 0.0, "u_min", ">= 0", self.u_min)?;
+        check((0.0..1.0).contains(&self.c_f), "c_f", "in [0, 1)", self.c_f)?;
+        check(
+            self.gamma > 0.0 && self.gamma < 1.0,
+            "gamma",
+            "in (0, 1)",
+            self.gamma,
+        )?;
+        check(
+            (0.0..=1.0).contains(&self.kappa),
+            "kappa",
+            "in [0, 1]",
+            self.kappa,
+        )?;
+        check(
+            self.eta > 0.0 && self.eta < 1.0,
+            "eta",
+            "in (0, 1)",
+            self.eta,
+        )?;
+        check(self.temperature > 0.0, "temperature", "> 0", self.temperature)?;
+        check(self.t_m >= 0.0, "t_m", ">= 0", self.t_m)?;
+        check(self.t_r >= 0.0, "t_r", ">= 0", self.t_r)?;
+        check(
+            (0.0..1.0).contains(&self.punishment_fraction),
+            "punishment_fraction",
+            "in [0, 1)",
+            self.punishment_fraction,
+        )?;
+        check(
+            self.indefinite_lambda > 0.0 && self.indefinite_lambda <= 1.0,
+            "indefinite_lambda",
+            "in (0, 1]",
+            self.indefinite_lambda,
+        )?;
+        Ok(())
+    }
+}
+
+/// Eq (2): the specificity λ of a weight vector.
+pub fn specificity(w: &SensorVec) -> f64 {
+    w.iter().sum::<f64>() / N_S as f64
+}
+
+/// Eq (3): normalized weighted squared distance, with `inv_d[k]` = 1/d_k (0 where d_k = 0:
+/// a sensor that has never varied carries no information).
+#[inline]
+pub fn sigma2(x: &SensorVec, v: &SensorVec, w: &SensorVec, inv_d: &SensorVec) -> f64 {
+    let mut acc = 0.0;
+    for k in 0..N_S {
+        let t = (x[k] - v[k]) * inv_d[k] * w[k];
+        acc += t * t;
+    }
+    acc / N_S as f64
+}
+
+/// Eq (4): matching rate.
+pub fn matching_rate(t_m: f64, sigma2: f64) -> f64 {
+    (-t_m * sigma2).exp()
+}
+
+/// Eq (13): reproduction threshold θ_r.
+pub fn reproduction_threshold(t_r: f64, u: f64) -> f64 {
+    (-t_r * u).exp()
+}
+
+/// Eq (14) as amended by DESIGN.md §3: weights of a generalized child from the state x and
+/// the parent's state v, w_i = 1 − |x_i − v_i| / d_i clamped to [0, 1] (1 where d_i = 0).
+pub fn generalized_weights(x: &SensorVec, parent_v: &SensorVec, inv_d: &SensorVec) -> SensorVec {
+    let mut w = [0.0; N_S];
+    for k in 0..N_S {
+        w[k] = if inv_d[k] == 0.0 {
+            1.0
+        } else {
+            (1.0 - (x[k] - parent_v[k]).abs() * inv_d[k]).clamp(0.0, 1.0)
+        };
+    }
+    w
+}
+
+/// Log-weights below the largest by more than this are left out of the sampling sum:
+/// e^−50 ≈ 2e−22 is far below the 2.2e−16 resolution of the sum even over 10⁴ rules.
+const LOG_WEIGHT_CUTOFF: f64 = 50.0;
+
+/// A rule as stored and exchanged (eq 1: r = ⟨V, W, u, a⟩, plus a stable id).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Rule {
+    /// Stable id; 0 is the indefinite rule, others count up in order of creation.
+    pub id: u64,
+    pub v: SensorVec,
+    pub w: SensorVec,
+    pub u: f64,
+    /// The action; the indefinite rule's is unused (it draws a random one).
+    pub action: Command,
+}
+
+/// Observed range of each sensor (for d_k, eq 3): min and max, `None` before the first
+/// observation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+pub struct SensorRanges(pub Vec<Option<(f64, f64)>>);
+
+impl SensorRanges {
+    fn new() -> Self {
+        SensorRanges(vec![None; N_S])
+    }
+
+    fn observe(&mut self, x: &SensorVec) -> bool {
+        let mut changed = false;
+        for (r, &xi) in self.0.iter_mut().zip(x) {
+            match r {
+                None => {
+                    *r = Some((xi, xi));
+                    changed = true;
+                }
+                Some((lo, hi)) => {
+                    if xi < *lo {
+                        *lo = xi;
+                        changed = true;
+                    }
+                    if xi > *hi {
+                        *hi = xi;
+                        changed = true;
+                    }
+                }
+            }
+        }
+        changed
+    }
+
+    /// d_k = max − min observed so far (0 before any observation).
+    pub fn d(&self) -> SensorVec {
+        let mut d = [0.0; N_S];
+        for (dk, r) in d.iter_mut().zip(&self.0) {
+            *dk = r.map_or(0.0, |(lo, hi)| hi - lo);
+        }
+        d
+    }
+
+    fn inv_d(&self) -> SensorVec {
+        self.d().map(|d| if d > 0.0 { 1.0 / d } else { 0.0 })
+    }
+}
+
+/// The result of [`ClassifierSystem::decide`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Decision {
+    /// Row of the winner in the rule arrays (valid until the next `reinforce`).
+    pub index: usize,
+    /// Stable id of the winner.
+    pub id: u64,
+    /// The command to execute.
+    pub action: Command,
+    /// m_w, the winner's matching rate (eq 4).
+    pub matching: f64,
+}
+
+/// What kind of child a step produced.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Child {
+    /// Memorized from the indefinite rule (eq 11).
+    Memorized,
+    /// Generalized from a definite rule (eq 14).
+    Generalized,
+}
+
+/// What [`ClassifierSystem::reinforce`] did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Credit {
+    /// Payoff P given at the head of the chain (0 for a neutral step).
+    pub payoff: f64,
+    /// The child produced, if any (it may already have been removed, see `removed`).
+    pub child: Option<Child>,
+    /// Definite rules removed for falling below u_min.
+    pub removed: usize,
+}
+
+/// The classifier system: rules, sensor ranges and the winner chain.
+#[derive(Clone, Debug)]
+pub struct ClassifierSystem {
+    params: ClassifierParams,
+    ids: Vec<u64>,
+    v: Vec<SensorVec>,
+    w: Vec<SensorVec>,
+    u: Vec<f64>,
+    /// λ per rule (eq 2); for the indefinite rule the eq (5) stand-in.
+    lambda: Vec<f64>,
+    /// ln λ per rule, cached for eq (5) in log form.
+    ln_lambda: Vec<f64>,
+    action: Vec<Command>,
+    ranges: SensorRanges,
+    inv_d: SensorVec,
+    /// Rows of the current and previous winners, most recent first (≤ N + 1 entries);
+    /// `None` where that winner has since been removed, so that γ^k still counts steps.
+    chain: Vec<Option<usize>>,
+    next_id: u64,
+    /// Scratch for the selection log-weights, kept to avoid allocating per decision.
+    scratch: Vec<f64>,
+}
+
+impl ClassifierSystem {
+    /// A fresh system: the indefinite rule alone, with utility u0 (§2.1).
+    pub fn new(params: ClassifierParams) -> Self {
+        let mut cs = ClassifierSystem {
+            ids: Vec::new(),
+            v: Vec::new(),
+            w: Vec::new(),
+            u: Vec::new(),
+            lambda: Vec::new(),
+            ln_lambda: Vec::new(),
+            action: Vec::new(),
+            ranges: SensorRanges::new(),
+            inv_d: [0.0; N_S],
+            chain: Vec::with_capacity(params.chain_depth + 1),
+            next_id: 1,
+            scratch: Vec::new(),
+            params,
+        };
+        let u0 = cs.params.u0;
+        cs.push_row(0, [0.0; N_S], [0.0; N_S], u0, Command::STANDING);
+        cs
+    }
+
+    /// Rebuild a system from stored rules (row 0 must be the indefinite rule).
+    pub fn from_parts(
+        params: ClassifierParams,
+        rules: Vec<Rule>,
+        ranges: SensorRanges,
+        next_id: u64,
+    ) -> Result<Self, String> {
+        let first = rules.first().ok_or("the rule set has no rules")?;
+        if first.id != 0 || first.w.iter().any(|&w| w != 0.0) {
+            return Err("rule 0 must be the indefinite rule (id 0, W = 0)".into());
+        }
+        if ranges.0.len() != N_S {
+            return Err(format!(
+                "sensor_ranges has {} entries, expected {N_S}",
+                ranges.0.len()
+            ));
+        }
+        let mut seen = std::collections::HashSet::new();
+        for (i, r) in rules.iter().enumerate() {
+            if !seen.insert(r.id) {
+                return Err(format!("rules[{i}]: duplicate id {}", r.id));
+            }
+            if i > 0 && r.id == 0 {
+                return Err(format!("rules[{i}]: id 0 is reserved for the indefinite rule"));
+            }
+            if r.id >= next_id {
+                return Err(format!("rules[{i}]: id {} is not below next_id {next_id}", r.id));
+            }
+            if !r.u.is_finite() {
+                return Err(format!("rules[{i}].u is not finite"));
+            }
+            if r.v.iter().any(|x| !x.is_finite()) {
+                return Err(format!("rules[{i}].v has a non-finite value"));
+            }
+            if r.w.iter().any(|w| !(0.0..=1.0).contains(w)) {
+                return Err(format!("rules[{i}].w must lie in [0, 1]"));
+            }
+        }
+        if ranges.0.iter().flatten().any(|(lo, hi)| !(lo.is_finite() && hi.is_finite() && lo <= hi)) {
+            return Err("sensor_ranges: each entry must be [min, max] with min <= max".into());
+        }
+        let mut cs = ClassifierSystem::new(params);
+        cs.ids.clear();
+        cs.v.clear();
+        cs.w.clear();
+        cs.u.clear();
+        cs.lambda.clear();
+        cs.ln_lambda.clear();
+        cs.action.clear();
+        for r in rules {
+            cs.push_row(r.id, r.v, r.w, r.u, r.action);
+        }
+        cs.ranges = ranges;
+        cs.inv_d = cs.ranges.inv_d();
+        cs.next_id = next_id;
+        Ok(cs)
+    }
+
+    fn push_row(&mut self, id: u64, v: SensorVec, w: SensorVec, u: f64, action: Command) {
+        let lambda = if id == 0 {
+            self.params.indefinite_lambda
+        } else {
+            specificity(&w)
+        };
+        self.ids.push(id);
+        self.v.push(v);
+        self.w.push(w);
+        self.u.push(u);
+        self.lambda.push(lambda);
+        self.ln_lambda.push(lambda.ln());
+        self.action.push(action);
+    }
+
+    pub fn params(&self) -> &ClassifierParams {
+        &self.params
+    }
+
+    /// n_r, the number of rules (the indefinite rule included).
+    pub fn len(&self) -> usize {
+        self.u.len()
+    }
+
+    /// Never true: the indefinite rule always exists.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// Utilities by row.
+    pub fn utilities(&self) -> &[f64] {
+        &self.u
+    }
+
+    /// The observed sensor ranges.
+    pub fn ranges(&self) -> &SensorRanges {
+        &self.ranges
+    }
+
+    /// The id the next child will get.
+    pub fn next_id(&self) -> u64 {
+        self.next_id
+    }
+
+    /// The rules as exchanged, in row order.
+    pub fn rules(&self) -> Vec<Rule> {
+        (0..self.len()).map(|i| self.rule(i)).collect()
+    }
+
+    /// One rule by row.
+    pub fn rule(&self, i: usize) -> Rule {
+        Rule {
+            id: self.ids[i],
+            v: self.v[i],
+            w: self.w[i],
+            u: self.u[i],
+            action: self.action[i],
+        }
+    }
+
+    /// λ of the rule at row i as eq (8) sees it (0 for the indefinite rule).
+    fn lambda_eq8(&self, i: usize) -> f64 {
+        if i == 0 {
+            0.0
+        } else {
+            self.lambda[i]
+        }
+    }
+
+    /// Forget the winner chain (at the start of each episode).
+    pub fn begin_episode(&mut self) {
+        self.chain.clear();
+    }
+
+    /// Record X in the sensor ranges (d_k is "observed during the learning process").
+    pub fn observe(&mut self, x: &SensorVec) {
+        if self.ranges.observe(x) {
+            self.inv_d = self.ranges.inv_d();
+        }
+    }
+
+    /// Log of the eq (5) numerator of every rule into `self.scratch`; returns the max.
+    fn log_weights(&mut self, x: &SensorVec) -> f64 {
+        let n = self.len();
+        self.scratch.resize(n, 0.0);
+        let inv_t = 1.0 / self.params.temperature;
+        let t_m = self.params.t_m;
+        let inv_d = self.inv_d;
+        let mut max = f64::NEG_INFINITY;
+        for j in 0..n {
+            // ln(m_j λ_j e^{u_j/T}) = −T_m σ_j² + ln λ_j + u_j/T
+            let s2 = sigma2(x, &self.v[j], &self.w[j], &inv_d);
+            let l = -t_m * s2 + self.ln_lambda[j] + self.u[j] * inv_t;
+            self.scratch[j] = l;
+            max = max.max(l);
+        }
+        max
+    }
+
+    /// Eq (5): the probability of each rule to win in state x (for tests and reports).
+    pub fn selection_probabilities(&mut self, x: &SensorVec) -> Vec<f64> {
+        let max = self.log_weights(x);
+        let e: Vec<f64> = self.scratch.iter().map(|l| (l - max).exp()).collect();
+        let total: f64 = e.iter().sum();
+        e.into_iter().map(|w| w / total).collect()
+    }
+
+    /// Eq (4) for the rule at row i in state x.
+    pub fn matching(&self, i: usize, x: &SensorVec) -> f64 {
+        matching_rate(self.params.t_m, sigma2(x, &self.v[i], &self.w[i], &self.inv_d))
+    }
+
+    /// Match and select the winner in state x (eqs 3–5); call [`Self::observe`] first when
+    /// learning. The indefinite winner's action is drawn uniformly per leg from
+    /// {1, 2, 3, 4} (§2.2).
+    pub fn decide(&mut self, x: &SensorVec, rng: &mut dyn RngCore) -> Decision {
+        let max = self.log_weights(x);
+        let mut total = 0.0;
+        for l in self.scratch.iter_mut() {
+            let d = *l - max;
+            *l = if d < -LOG_WEIGHT_CUTOFF { 0.0 } else { d.exp() };
+            total += *l;
+        }
+        // total ≥ 1: the largest term is e^0.
+        let r: f64 = rng.random::<f64>() * total;
+        let mut acc = 0.0;
+        let mut index = self.len() - 1;
+        for (j, &e) in self.scratch.iter().enumerate() {
+            acc += e;
+            if r < acc {
+                index = j;
+                break;
+            }
+        }
+        // Guard against r landing past the last non-zero term by rounding.
+        while self.scratch[index] == 0.0 && index > 0 {
+            index -= 1;
+        }
+        let action = if index == 0 {
+            let mut legs = [LegAction::ForwardDown; N_LEGS];
+            for leg in legs.iter_mut() {
+                *leg = LegAction::ALL[rng.random_range(0..4)];
+            }
+            Command(legs)
+        } else {
+            self.action[index]
+        };
+        Decision {
+            index,
+            id: self.ids[index],
+            action,
+            matching: self.matching(index, x),
+        }
+    }
+
+    fn learns(&self, i: usize) -> bool {
+        i != 0 || self.params.indefinite_utility == IndefiniteUtility::Learned
+    }
+
+    /// Credit assignment, reproduction and removal after the winner's action (§2.3–2.4).
+    /// `x` is the state the winner fired in; `event` what the task made of the step.
+    pub fn reinforce(&mut self, decision: &Decision, x: &SensorVec, event: Event) -> Credit {
+        let w = decision.index;
+        let p = &self.params;
+        // The chain of winners, most recent first, at most N + 1 long.
+        self.chain.insert(0, Some(w));
+        self.chain.truncate(p.chain_depth + 1);
+
+        // Bucket brigade, eqs (7)–(8), with utilities as they were when w fired.
+        if let Some(&Some(prev)) = self.chain.get(1) {
+            let (uw, up) = (self.u[w], self.u[prev]);
+            if uw > up && self.learns(prev) {
+                self.u[prev] += self.params.kappa * self.lambda_eq8(w) * (uw - up);
+            }
+        }
+
+        // Direct payoff, eq (6).
+        let p = &self.params;
+        let payoff = match event {
+            Event::Goal => p.global_reward,
+            Event::Forward => p.local_reward,
+            Event::Backward | Event::Fall => -p.punishment_fraction * self.u[w],
+            Event::Neutral => 0.0,
+        };
+        match event {
+            Event::Goal | Event::Forward => {
+                let mut g = 1.0;
+                for k in 0..self.chain.len() {
+                    if let Some(r) = self.chain[k].filter(|&r| self.learns(r)) {
+                        self.u[r] += g * payoff;
+                    }
+                    g *= self.params.gamma;
+                }
+            }
+            Event::Backward | Event::Fall => {
+                let depth = match self.params.punish {
+                    PunishScope::Chain => self.chain.len(),
+                    PunishScope::Winner => 1,
+                };
+                let mut g = 1.0;
+                for k in 0..depth {
+                    if let Some(r) = self.chain[k].filter(|&r| self.learns(r)) {
+                        // −5 % of each punished rule's own utility, discounted by γ^k.
+                        self.u[r] -= g * self.params.punishment_fraction * self.u[r];
+                    }
+                    g *= self.params.gamma;
+                }
+            }
+            Event::Neutral => {}
+        }
+
+        // Taxation, eq (9): definite winners only.
+        if w != 0 {
+            self.u[w] *= 1.0 - self.params.c_f;
+        }
+
+        // Evaporation, eq (10), on reaching the goal.
+        if event == Event::Goal {
+            let eta = self.params.eta;
+            let start = if self.learns(0) { 0 } else { 1 };
+            for u in &mut self.u[start..] {
+                *u *= eta;
+            }
+        }
+
+        // Reproduction, eqs (11)–(15), unless the step went back or fell.
+        let mut child = None;
+        if !matches!(event, Event::Backward | Event::Fall) {
+            let uw = self.u[w];
+            if w == 0 {
+                // Memorization, eqs (11)–(12).
+                let id = self.take_id();
+                self.push_row(id, *x, [1.0; N_S], uw, decision.action);
+                child = Some(Child::Memorized);
+            } else if decision.matching < reproduction_threshold(self.params.t_r, uw) {
+                // Generalization, eqs (14)–(15).
+                let wc = generalized_weights(x, &self.v[w], &self.inv_d);
+                let uc = specificity(&wc) * uw;
+                let id = self.take_id();
+                self.push_row(id, *x, wc, uc, self.action[w]);
+                child = Some(Child::Generalized);
+            }
+        }
+
+        let removed = self.remove_below_min();
+        Credit {
+            payoff,
+            child,
+            removed,
+        }
+    }
+
+    fn take_id(&mut self) -> u64 {
+        let id = self.next_id;
+        self.next_id += 1;
+        id
+    }
+
+    /// Remove definite rules with u < u_min, keeping row order; remap the chain.
+    fn remove_below_min(&mut self) -> usize {
+        let u_min = self.params.u_min;
+        if !self.u[1..].iter().any(|&u| u < u_min) {
+            return 0;
+        }
+        let n = self.len();
+        let mut new_row = vec![usize::MAX; n];
+        let mut keep = 0;
+        for i in 0..n {
+            if i == 0 || self.u[i] >= u_min {
+                new_row[i] = keep;
+                if keep != i {
+                    self.ids[keep] = self.ids[i];
+                    self.v[keep] = self.v[i];
+                    self.w[keep] = self.w[i];
+                    self.u[keep] = self.u[i];
+                    self.lambda[keep] = self.lambda[i];
+                    self.ln_lambda[keep] = self.ln_lambda[i];
+                    self.action[keep] = self.action[i];
+                }
+                keep += 1;
+            }
+        }
+        self.ids.truncate(keep);
+        self.v.truncate(keep);
+        self.w.truncate(keep);
+        self.u.truncate(keep);
+        self.lambda.truncate(keep);
+        self.ln_lambda.truncate(keep);
+        self.action.truncate(keep);
+        for slot in &mut self.chain {
+            *slot = slot.and_then(|r| (new_row[r] != usize::MAX).then_some(new_row[r]));
+        }
+        n - keep
+    }
+
+    /// Rows of the winner chain, most recent first (for tests and diagnostics).
+    pub fn chain(&self) -> &[Option<usize>] {
+        &self.chain
+    }
+
+    /// Insert a definite rule directly (tests, benchmarks, tools). Returns its row.
+    pub fn insert_rule(&mut self, v: SensorVec, w: SensorVec, u: f64, action: Command) -> usize {
+        let id = self.take_id();
+        self.push_row(id, v, w, u, action);
+        self.len() - 1
+    }
+}

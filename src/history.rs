@@ -1,0 +1,52 @@
+//! What a learning run records: one row per episode (paper Figs 11–12) and one per step
+//! (the source of gait diagrams and trajectories, Figs 10 and 13), and their CSV forms.
+
+use serde::{Deserialize, Serialize};
+
+use crate::action::Command;
+
+/// One episode of a learning run: a row of `history.csv`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeRecord {
+    /// Episode number, from 1.
+    pub episode: usize,
+    /// Commands executed in the episode (≤ the episode cap, 500 by default).
+    pub steps: usize,
+    /// The robot entered the goal area (global reward) in this episode.
+    pub reached_goal: bool,
+    /// Global rewards given (0 or 1).
+    pub rewards: u32,
+    /// Local rewards: steps on which the light intensity rose.
+    pub sub_rewards: u32,
+    /// Local punishments: steps on which the intensity fell, plus falls.
+    pub punishments: u32,
+    /// Commands that led to a statically unstable configuration.
+    pub falls: u32,
+    /// Rules in the rule set at the end of the episode (the indefinite rule included).
+    pub rules: usize,
+    /// Definite rules memorized from the indefinite rule (eq 11) during the episode.
+    pub definite_generated: u32,
+    /// Generalized rules produced by definite winners (eq 14) during the episode,
+    /// including those removed at once because u_c < u_min.
+    pub generalized_generated: u32,
+}
+
+/// One step of an episode: a row of the step log.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StepRecord {
+    pub episode: usize,
+    /// Step within the episode, from 1 (step 0 is the start and is not logged).
+    pub step: usize,
+    /// The command sent to the body.
+    pub command: Command,
+    /// Stable id of the winner rule (0 is the indefinite rule).
+    pub winner: u64,
+    /// Body pose after the step, metres and radians (NaN when the body knows none).
+    pub x: f64,
+    pub y: f64,
+    pub theta: f64,
+    /// Payoff given on this step (0 when none).
+    pub payoff: f64,
+    /// The commanded configuration was statically stable.
+    pub stable: bool,
+}

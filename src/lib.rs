@@ -1,0 +1,21 @@
+//! gaitlab: emergent gaits for the eight-legged OCT1-b robot.
+//!
+//! A learning classifier system (Svinin, Yamada & Ueda 2001, §2) learns gaits on the
+//! paper's "virtual boat" model (§4). One episode loop drives any [`body::Body`].
+
+pub mod action;
+pub mod body;
+pub mod boat;
+pub mod classifier;
+pub mod episode;
+pub mod experiment;
+pub mod files;
+pub mod learning;
+pub mod outputs;
+pub mod ruleset;
+pub mod history;
+pub mod plot;
+pub mod robot;
+pub mod stability;
+pub mod task;
+pub mod urdf;

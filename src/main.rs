@@ -1,0 +1,263 @@
+//! The `gaitlab` command line: parses flags (clap), calls the library, reports errors
+//! in one line naming the file and field, and exits non-zero on failure.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{bail, Context, Result};
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use gaitlab::action::Command;
+use gaitlab::boat::{BoatModel, BoatParams, TurnConvention};
+use gaitlab::body::Pose;
+use gaitlab::experiment::{self, ExperimentFile};
+use gaitlab::files;
+use gaitlab::learning::learn;
+use gaitlab::outputs;
+use gaitlab::robot::RobotSpec;
+use gaitlab::stability;
+use gaitlab::urdf;
+
+/// Emergent gaits for the eight-legged OCT1-b: a learning classifier system (Svinin,
+/// Yamada & Ueda 2001) learns to walk toward a light on the paper's "virtual boat" model.
+#[derive(Parser, Debug)]
+#[command(name = "gaitlab", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Cmd,
+}
+
+#[derive(Subcommand, Debug)]
+enum Cmd {
+    /// Run a hand-written gait on the boat model and print each step as CSV.
+    ///
+    /// Prints `step,command,F,M,dv,dtheta,x,y,theta,stable`: F and M in the paper's force
+    /// units, dv in cm and dtheta in degrees (eqs 21-22), x and y in metres, theta in
+    /// radians, stable 0/1. Row 0 is the starting configuration at the origin, heading 0.
+    Boat {
+        /// File with one command per line (8 leg codes 1-4 in leg order
+        /// L1 L2 L3 L4 R1 R2 R3 R4, e.g. 12341234). The first line is the starting
+        /// configuration; blank lines and lines starting with `#` are skipped.
+        #[arg(long, value_name = "FILE")]
+        commands: PathBuf,
+        /// Sign of the turning moment: `paper` (eq 20 as printed, M = F^l - F^r) or
+        /// `physical` (M = F^r - F^l).
+        #[arg(long, value_enum, default_value_t = TurnConvention::Paper)]
+        turn: TurnConvention,
+        /// Robot description for the stability check [default: the embedded
+        /// models/oct1b.urdf].
+        #[arg(long, value_name = "FILE")]
+        urdf: Option<PathBuf>,
+    },
+    /// Count the statically unstable commands among all 65 536 (paper: "roughly half,
+    /// 125 x 2^8").
+    Stability {
+        /// Robot description [default: the embedded models/oct1b.urdf].
+        #[arg(long, value_name = "FILE")]
+        urdf: Option<PathBuf>,
+        /// Smallest margin (m) of the centre of mass inside the support polygon that
+        /// counts as stable.
+        #[arg(long, value_name = "METRES", default_value_t = BoatParams::default().min_margin)]
+        min_margin: f64,
+    },
+    /// One learning run on the boat model: writes rules.json, history.csv, steps.csv and
+    /// the plots (paper Figs 10-13) to the output directory.
+    Learn {
+        /// Seed of the run; the same seed gives byte-identical outputs.
+        #[arg(long)]
+        seed: u64,
+        /// Number of episodes [default: the experiment's, 90 for the paper].
+        #[arg(long)]
+        episodes: Option<usize>,
+        /// Output directory (created if missing).
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Experiment file (TOML) with the parameters [default: the paper's values].
+        #[arg(long, value_name = "FILE")]
+        experiment: Option<PathBuf>,
+    },
+    /// Run an experiment file: one learning run per seed (the paper: 10 seeds x 90
+    /// episodes), a summary table printed and written as summary.csv and summary.md.
+    Experiment {
+        /// The experiment file, e.g. experiments/paper.toml.
+        file: PathBuf,
+        /// Output directory [default: results/<name>].
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Hide the progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+}
+
+fn load_robot(path: &Option<PathBuf>) -> Result<RobotSpec> {
+    Ok(match path {
+        Some(p) => urdf::robot_from_file(p)?,
+        None => RobotSpec::oct1b(),
+    })
+}
+
+/// Parse a command file: (line number, command) for each non-blank, non-comment line.
+fn read_commands(path: &Path) -> Result<Vec<(usize, Command)>> {
+    let text = files::read_to_string(path)?;
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let t = line.trim();
+        if t.is_empty() || t.starts_with('#') {
+            continue;
+        }
+        let c: Command = t
+            .parse()
+            .with_context(|| format!("{}:{}: bad command", path.display(), i + 1))?;
+        out.push((i + 1, c));
+    }
+    if out.is_empty() {
+        bail!("{}: no commands (the first line is the starting configuration)", path.display());
+    }
+    Ok(out)
+}
+
+fn boat(commands: &Path, turn: TurnConvention, urdf: &Option<PathBuf>) -> Result<()> {
+    let cmds = read_commands(commands)?;
+    let params = BoatParams {
+        turn,
+        ..BoatParams::default()
+    };
+    let min_margin = params.min_margin;
+    let mut body = BoatModel::new(load_robot(urdf)?, params);
+    let start = cmds[0].1;
+    body.place(start, Pose::default());
+    let mut out = String::from("step,command,F,M,dv,dtheta,x,y,theta,stable\n");
+    let stable0 = stability::is_stable(body.margin(&start), min_margin);
+    out.push_str(&format!("0,{start},0,0,0,0,0,0,0,{}\n", stable0 as u8));
+    for (step, (_, c)) in cmds.iter().enumerate().skip(1) {
+        let s = body.step(c);
+        out.push_str(&format!(
+            "{step},{c},{},{},{},{},{},{},{},{}\n",
+            s.motion.f,
+            s.motion.m,
+            s.motion.dv_cm,
+            s.motion.dtheta_deg,
+            s.pose.x,
+            s.pose.y,
+            s.pose.theta,
+            s.stable as u8
+        ));
+    }
+    print!("{out}");
+    Ok(())
+}
+
+fn stability_cmd(urdf: &Option<PathBuf>, min_margin: f64) -> Result<()> {
+    if !min_margin.is_finite() {
+        bail!("--min-margin must be a finite number, got {min_margin}");
+    }
+    let robot = load_robot(urdf)?;
+    let c = stability::census(&robot, min_margin);
+    let pct = |n: usize, of: usize| 100.0 * n as f64 / of as f64;
+    println!(
+        "unstable commands: {} of 65536 ({:.1} %)",
+        c.unstable_commands,
+        pct(c.unstable_commands, 65536)
+    );
+    println!(
+        "lift patterns (of 256): {} always unstable, {} depend on the beta choices, {} always stable",
+        c.unstable_patterns, c.mixed_patterns, c.stable_patterns
+    );
+    println!(
+        "paper (section 3): roughly half, 125 x 2^8 = 32000 ({:.1} %)",
+        pct(32000, 65536)
+    );
+    Ok(())
+}
+
+fn progress(total: u64, quiet: bool) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    let pb = ProgressBar::new(total);
+    pb.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} episodes ({elapsed})")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    pb
+}
+
+fn learn_cmd(
+    seed: u64,
+    episodes: Option<usize>,
+    out: &Path,
+    experiment: &Option<PathBuf>,
+) -> Result<()> {
+    let exp = match experiment {
+        Some(p) => ExperimentFile::load(p)?,
+        None => ExperimentFile::default(),
+    };
+    let episodes = episodes.unwrap_or(exp.episodes);
+    if episodes == 0 {
+        bail!("--episodes must be at least 1");
+    }
+    let (robot, label) = exp.robot()?;
+    let pb = progress(episodes as u64, false);
+    pb.set_message(format!("seed {seed}"));
+    let run = learn(&robot, &exp.learning_params(), seed, episodes, &mut |_| pb.inc(1));
+    pb.finish_and_clear();
+    let s = outputs::write_run(out, &run, &label, &exp.trajectory_episodes)?;
+    println!(
+        "seed {seed}: goal reached in {} of {episodes} episodes ({} of the last {}); steps stabilized at episode {}; {} rules. Outputs in {}",
+        s.goals,
+        s.late_goals,
+        s.late_window,
+        s.stabilized_episode.map_or("-".into(), |e| e.to_string()),
+        s.final_rules,
+        out.display()
+    );
+    Ok(())
+}
+
+fn experiment_cmd(file: &Path, out: &Option<PathBuf>, quiet: bool) -> Result<()> {
+    let exp = ExperimentFile::load(file)?;
+    let out = out
+        .clone()
+        .unwrap_or_else(|| Path::new("results").join(&exp.name));
+    let pb = progress((exp.seeds.len() * exp.episodes) as u64, quiet);
+    pb.set_message(format!("{}: {} seeds", exp.name, exp.seeds.len()));
+    let started = std::time::Instant::now();
+    let result = experiment::run(&exp, &out, &|| pb.inc(1))?;
+    pb.finish_and_clear();
+    print!("{}", result.markdown());
+    println!(
+        "\nOutputs in {} ({:.2} s)",
+        out.display(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let r = match &cli.command {
+        Cmd::Boat {
+            commands,
+            turn,
+            urdf,
+        } => boat(commands, *turn, urdf),
+        Cmd::Stability { urdf, min_margin } => stability_cmd(urdf, *min_margin),
+        Cmd::Learn {
+            seed,
+            episodes,
+            out,
+            experiment,
+        } => learn_cmd(*seed, *episodes, out, experiment),
+        Cmd::Experiment { file, out, quiet } => experiment_cmd(file, out, *quiet),
+    };
+    match r {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
