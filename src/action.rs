@@ -134,14 +134,12 @@ pub struct Command(pub [LegAction; N_LEGS]);
 /// Why a command string was rejected.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum CommandParseError {
-    #[error("a command has 8 leg codes (L1 L2 L3 L4 R1 R2 R3 R4), got {len} characters in {text:?}")]
+    #[error(
+        "a command has 8 leg codes (L1 L2 L3 L4 R1 R2 R3 R4), got {len} characters in {text:?}"
+    )]
     Length { text: String, len: usize },
     #[error("leg {leg} has code {found:?} in {text:?}; codes are 1, 2, 3 or 4")]
-    Code {
-        text: String,
-        leg: Leg,
-        found: char,
-    },
+    Code { text: String, leg: Leg, found: char },
 }
 
 impl Command {
@@ -268,7 +266,12 @@ mod tests {
         // Rear legs swing over the mirror image of the front legs' range: the rear
         // "forward" angle is minus the front "back" angle and vice versa; α is shared.
         use LegAction::*;
-        for (a, mirror) in [(ForwardDown, BackDown), (BackDown, ForwardDown), (BackUp, ForwardUp), (ForwardUp, BackUp)] {
+        for (a, mirror) in [
+            (ForwardDown, BackDown),
+            (BackDown, ForwardDown),
+            (BackUp, ForwardUp),
+            (ForwardUp, BackUp),
+        ] {
             let (bf, af) = mirror.angles_deg(true);
             let (br, ar) = a.angles_deg(false);
             assert_eq!(br, -bf, "{a:?}");
@@ -285,7 +288,10 @@ mod tests {
         assert_eq!(c.leg(Leg::R4), LegAction::ForwardUp);
         assert_eq!(Command::from_index(c.index()), Some(c));
         assert_eq!(Command::STANDING.index(), 0);
-        assert_eq!("44444444".parse::<Command>().unwrap().index(), N_COMMANDS - 1);
+        assert_eq!(
+            "44444444".parse::<Command>().unwrap().index(),
+            N_COMMANDS - 1
+        );
         assert_eq!(Command::all().count(), N_COMMANDS);
         assert_eq!(Command::from_index(N_COMMANDS), None);
     }

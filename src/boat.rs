@@ -144,7 +144,7 @@ pub fn motion(from: &Command, to: &Command, params: &BoatParams) -> BoatMotion {
     BoatMotion {
         f,
         m,
-        dv_cm: params.c_v * f,         // eq 21
+        dv_cm: params.c_v * f,          // eq 21
         dtheta_deg: params.c_theta * m, // eq 22
     }
 }
@@ -405,7 +405,14 @@ mod tests {
             dv_cm: 10.0,
             dtheta_deg: 90.0,
         };
-        let p = advance(Pose { x: 1.0, y: 2.0, theta: 0.0 }, &m);
+        let p = advance(
+            Pose {
+                x: 1.0,
+                y: 2.0,
+                theta: 0.0,
+            },
+            &m,
+        );
         assert!((p.x - 1.1).abs() < 1e-15);
         assert_eq!(p.y, 2.0);
         assert!((p.theta - std::f64::consts::FRAC_PI_2).abs() < 1e-15);

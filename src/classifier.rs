@@ -20,6 +20,7 @@ use rand::{Rng, RngCore};
 use serde::{Deserialize, Serialize};
 
 use crate::action::{Command, LegAction, N_JOINTS, N_LEGS};
+use crate::sampling;
 use crate::task::Event;
 
 /// n_s, the number of sensors.
@@ -166,7 +167,12 @@ impl ClassifierParams {
             "in (0, 1)",
             self.eta,
         )?;
-        check(self.temperature > 0.0, "temperature", "> 0", self.temperature)?;
+        check(
+            self.temperature > 0.0,
+            "temperature",
+            "> 0",
+            self.temperature,
+        )?;
         check(self.t_m >= 0.0, "t_m", ">= 0", self.t_m)?;
         check(self.t_r >= 0.0, "t_r", ">= 0", self.t_r)?;
         check(
@@ -192,14 +198,98 @@ pub fn specificity(w: &SensorVec) -> f64 {
 
 /// Eq (3): normalized weighted squared distance, with `inv_d[k]` = 1/d_k (0 where d_k = 0:
 /// a sensor that has never varied carries no information).
-#[inline]
 pub fn sigma2(x: &SensorVec, v: &SensorVec, w: &SensorVec, inv_d: &SensorVec) -> f64 {
-    let mut acc = 0.0;
-    for k in 0..N_S {
-        let t = (x[k] - v[k]) * inv_d[k] * w[k];
-        acc += t * t;
+    sigma2_scaled(x, v, &scale(w, inv_d))
+}
+
+/// Eq (3) with the weights pre-divided by d_k (`a_k = w_k / d_k`). Four independent
+/// partial sums let the compiler keep the 16 terms in vector registers; the order of the
+/// additions is fixed here, so every instruction set gives the same bits.
+#[inline(always)]
+fn sigma2_scaled(x: &SensorVec, v: &SensorVec, a: &SensorVec) -> f64 {
+    let mut acc = [0.0; 4];
+    for k in (0..N_S).step_by(4) {
+        for l in 0..4 {
+            let t = (x[k + l] - v[k + l]) * a[k + l];
+            acc[l] += t * t;
+        }
     }
-    acc / N_S as f64
+    ((acc[0] + acc[1]) + (acc[2] + acc[3])) / N_S as f64
+}
+
+/// ln of the eq (5) numerator, −T_m σ_j² + ln λ_j + u_j/T, of every rule into `out`;
+/// returns the largest. The hot loop of a decision.
+#[inline(always)]
+fn log_weights_portable(
+    x: &SensorVec,
+    rules: &RuleColumns,
+    t_m: f64,
+    inv_t: f64,
+    out: &mut [f64],
+) -> f64 {
+    let mut max = f64::NEG_INFINITY;
+    let n = out.len();
+    let (v, a, ln_lambda, u) = (
+        &rules.v[..n],
+        &rules.scaled_w[..n],
+        &rules.ln_lambda[..n],
+        &rules.u[..n],
+    );
+    for j in 0..n {
+        let l = -t_m * sigma2_scaled(x, &v[j], &a[j]) + ln_lambda[j] + u[j] * inv_t;
+        out[j] = l;
+        max = max.max(l);
+    }
+    max
+}
+
+/// The same loop compiled for AVX2 (no FMA, so the results are bit-identical).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn log_weights_avx2(
+    x: &SensorVec,
+    rules: &RuleColumns,
+    t_m: f64,
+    inv_t: f64,
+    out: &mut [f64],
+) -> f64 {
+    log_weights_portable(x, rules, t_m, inv_t, out)
+}
+
+fn log_weights_dispatch(
+    x: &SensorVec,
+    rules: &RuleColumns,
+    t_m: f64,
+    inv_t: f64,
+    out: &mut [f64],
+) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            return unsafe { log_weights_avx2(x, rules, t_m, inv_t, out) };
+        }
+    }
+    log_weights_portable(x, rules, t_m, inv_t, out)
+}
+
+/// w ⊙ inv_d.
+fn scale(w: &SensorVec, inv_d: &SensorVec) -> SensorVec {
+    let mut a = [0.0; N_S];
+    for k in 0..N_S {
+        a[k] = w[k] * inv_d[k];
+    }
+    a
+}
+
+/// The per-rule arrays the matching loop reads, one contiguous array per field.
+#[derive(Clone, Debug, Default)]
+struct RuleColumns {
+    v: Vec<SensorVec>,
+    /// W ⊙ (1/d), refreshed whenever the sensor ranges change.
+    scaled_w: Vec<SensorVec>,
+    ln_lambda: Vec<f64>,
+    u: Vec<f64>,
 }
 
 /// Eq (4): matching rate.
@@ -225,10 +315,6 @@ pub fn generalized_weights(x: &SensorVec, parent_v: &SensorVec, inv_d: &SensorVe
     }
     w
 }
-
-/// Log-weights below the largest by more than this are left out of the sampling sum:
-/// e^−50 ≈ 2e−22 is far below the 2.2e−16 resolution of the sum even over 10⁴ rules.
-const LOG_WEIGHT_CUTOFF: f64 = 50.0;
 
 /// A rule as stored and exchanged (eq 1: r = ⟨V, W, u, a⟩, plus a stable id).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -327,13 +413,11 @@ pub struct Credit {
 pub struct ClassifierSystem {
     params: ClassifierParams,
     ids: Vec<u64>,
-    v: Vec<SensorVec>,
+    /// V, W ⊙ (1/d), ln λ and u: what the matching loop reads.
+    cols: RuleColumns,
     w: Vec<SensorVec>,
-    u: Vec<f64>,
     /// λ per rule (eq 2); for the indefinite rule the eq (5) stand-in.
     lambda: Vec<f64>,
-    /// ln λ per rule, cached for eq (5) in log form.
-    ln_lambda: Vec<f64>,
     action: Vec<Command>,
     ranges: SensorRanges,
     inv_d: SensorVec,
@@ -341,8 +425,10 @@ pub struct ClassifierSystem {
     /// `None` where that winner has since been removed, so that γ^k still counts steps.
     chain: Vec<Option<usize>>,
     next_id: u64,
-    /// Scratch for the selection log-weights, kept to avoid allocating per decision.
+    /// Scratch for the selection log-weights and block sums, kept to avoid allocating
+    /// per decision.
     scratch: Vec<f64>,
+    blocks: Vec<f64>,
 }
 
 impl ClassifierSystem {
@@ -350,17 +436,16 @@ impl ClassifierSystem {
     pub fn new(params: ClassifierParams) -> Self {
         let mut cs = ClassifierSystem {
             ids: Vec::new(),
-            v: Vec::new(),
+            cols: RuleColumns::default(),
             w: Vec::new(),
-            u: Vec::new(),
             lambda: Vec::new(),
-            ln_lambda: Vec::new(),
             action: Vec::new(),
             ranges: SensorRanges::new(),
             inv_d: [0.0; N_S],
             chain: Vec::with_capacity(params.chain_depth + 1),
             next_id: 1,
             scratch: Vec::new(),
+            blocks: Vec::new(),
             params,
         };
         let u0 = cs.params.u0;
@@ -391,10 +476,15 @@ impl ClassifierSystem {
                 return Err(format!("rules[{i}]: duplicate id {}", r.id));
             }
             if i > 0 && r.id == 0 {
-                return Err(format!("rules[{i}]: id 0 is reserved for the indefinite rule"));
+                return Err(format!(
+                    "rules[{i}]: id 0 is reserved for the indefinite rule"
+                ));
             }
             if r.id >= next_id {
-                return Err(format!("rules[{i}]: id {} is not below next_id {next_id}", r.id));
+                return Err(format!(
+                    "rules[{i}]: id {} is not below next_id {next_id}",
+                    r.id
+                ));
             }
             if !r.u.is_finite() {
                 return Err(format!("rules[{i}].u is not finite"));
@@ -406,22 +496,25 @@ impl ClassifierSystem {
                 return Err(format!("rules[{i}].w must lie in [0, 1]"));
             }
         }
-        if ranges.0.iter().flatten().any(|(lo, hi)| !(lo.is_finite() && hi.is_finite() && lo <= hi)) {
+        if ranges
+            .0
+            .iter()
+            .flatten()
+            .any(|(lo, hi)| !(lo.is_finite() && hi.is_finite() && lo <= hi))
+        {
             return Err("sensor_ranges: each entry must be [min, max] with min <= max".into());
         }
         let mut cs = ClassifierSystem::new(params);
         cs.ids.clear();
-        cs.v.clear();
+        cs.cols = RuleColumns::default();
         cs.w.clear();
-        cs.u.clear();
         cs.lambda.clear();
-        cs.ln_lambda.clear();
         cs.action.clear();
+        cs.ranges = ranges;
+        cs.inv_d = cs.ranges.inv_d();
         for r in rules {
             cs.push_row(r.id, r.v, r.w, r.u, r.action);
         }
-        cs.ranges = ranges;
-        cs.inv_d = cs.ranges.inv_d();
         cs.next_id = next_id;
         Ok(cs)
     }
@@ -433,11 +526,12 @@ impl ClassifierSystem {
             specificity(&w)
         };
         self.ids.push(id);
-        self.v.push(v);
+        self.cols.v.push(v);
+        self.cols.scaled_w.push(scale(&w, &self.inv_d));
+        self.cols.ln_lambda.push(lambda.ln());
+        self.cols.u.push(u);
         self.w.push(w);
-        self.u.push(u);
         self.lambda.push(lambda);
-        self.ln_lambda.push(lambda.ln());
         self.action.push(action);
     }
 
@@ -447,7 +541,7 @@ impl ClassifierSystem {
 
     /// n_r, the number of rules (the indefinite rule included).
     pub fn len(&self) -> usize {
-        self.u.len()
+        self.cols.u.len()
     }
 
     /// Never true: the indefinite rule always exists.
@@ -457,7 +551,7 @@ impl ClassifierSystem {
 
     /// Utilities by row.
     pub fn utilities(&self) -> &[f64] {
-        &self.u
+        &self.cols.u
     }
 
     /// The observed sensor ranges.
@@ -479,9 +573,9 @@ impl ClassifierSystem {
     pub fn rule(&self, i: usize) -> Rule {
         Rule {
             id: self.ids[i],
-            v: self.v[i],
+            v: self.cols.v[i],
             w: self.w[i],
-            u: self.u[i],
+            u: self.cols.u[i],
             action: self.action[i],
         }
     }
@@ -504,38 +598,31 @@ impl ClassifierSystem {
     pub fn observe(&mut self, x: &SensorVec) {
         if self.ranges.observe(x) {
             self.inv_d = self.ranges.inv_d();
+            for (a, w) in self.cols.scaled_w.iter_mut().zip(&self.w) {
+                *a = scale(w, &self.inv_d);
+            }
         }
     }
 
     /// Log of the eq (5) numerator of every rule into `self.scratch`; returns the max.
     fn log_weights(&mut self, x: &SensorVec) -> f64 {
-        let n = self.len();
-        self.scratch.resize(n, 0.0);
+        self.scratch.resize(self.len(), 0.0);
         let inv_t = 1.0 / self.params.temperature;
-        let t_m = self.params.t_m;
-        let inv_d = self.inv_d;
-        let mut max = f64::NEG_INFINITY;
-        for j in 0..n {
-            // ln(m_j λ_j e^{u_j/T}) = −T_m σ_j² + ln λ_j + u_j/T
-            let s2 = sigma2(x, &self.v[j], &self.w[j], &inv_d);
-            let l = -t_m * s2 + self.ln_lambda[j] + self.u[j] * inv_t;
-            self.scratch[j] = l;
-            max = max.max(l);
-        }
-        max
+        log_weights_dispatch(x, &self.cols, self.params.t_m, inv_t, &mut self.scratch)
     }
 
     /// Eq (5): the probability of each rule to win in state x (for tests and reports).
     pub fn selection_probabilities(&mut self, x: &SensorVec) -> Vec<f64> {
-        let max = self.log_weights(x);
-        let e: Vec<f64> = self.scratch.iter().map(|l| (l - max).exp()).collect();
-        let total: f64 = e.iter().sum();
-        e.into_iter().map(|w| w / total).collect()
+        self.log_weights(x);
+        sampling::probabilities(&self.scratch)
     }
 
     /// Eq (4) for the rule at row i in state x.
     pub fn matching(&self, i: usize, x: &SensorVec) -> f64 {
-        matching_rate(self.params.t_m, sigma2(x, &self.v[i], &self.w[i], &self.inv_d))
+        matching_rate(
+            self.params.t_m,
+            sigma2_scaled(x, &self.cols.v[i], &self.cols.scaled_w[i]),
+        )
     }
 
     /// Match and select the winner in state x (eqs 3–5); call [`Self::observe`] first when
@@ -543,27 +630,9 @@ impl ClassifierSystem {
     /// {1, 2, 3, 4} (§2.2).
     pub fn decide(&mut self, x: &SensorVec, rng: &mut dyn RngCore) -> Decision {
         let max = self.log_weights(x);
-        let mut total = 0.0;
-        for l in self.scratch.iter_mut() {
-            let d = *l - max;
-            *l = if d < -LOG_WEIGHT_CUTOFF { 0.0 } else { d.exp() };
-            total += *l;
-        }
-        // total ≥ 1: the largest term is e^0.
-        let r: f64 = rng.random::<f64>() * total;
-        let mut acc = 0.0;
-        let mut index = self.len() - 1;
-        for (j, &e) in self.scratch.iter().enumerate() {
-            acc += e;
-            if r < acc {
-                index = j;
-                break;
-            }
-        }
-        // Guard against r landing past the last non-zero term by rounding.
-        while self.scratch[index] == 0.0 && index > 0 {
-            index -= 1;
-        }
+        let u01: f64 = rng.random();
+        // The indefinite rule always has a finite log-weight, so a winner exists.
+        let index = sampling::sample(&mut self.scratch, max, u01, &mut self.blocks).unwrap_or(0);
         let action = if index == 0 {
             let mut legs = [LegAction::ForwardDown; N_LEGS];
             for leg in legs.iter_mut() {
@@ -596,9 +665,9 @@ impl ClassifierSystem {
 
         // Bucket brigade, eqs (7)–(8), with utilities as they were when w fired.
         if let Some(&Some(prev)) = self.chain.get(1) {
-            let (uw, up) = (self.u[w], self.u[prev]);
+            let (uw, up) = (self.cols.u[w], self.cols.u[prev]);
             if uw > up && self.learns(prev) {
-                self.u[prev] += self.params.kappa * self.lambda_eq8(w) * (uw - up);
+                self.cols.u[prev] += self.params.kappa * self.lambda_eq8(w) * (uw - up);
             }
         }
 
@@ -607,7 +676,7 @@ impl ClassifierSystem {
         let payoff = match event {
             Event::Goal => p.global_reward,
             Event::Forward => p.local_reward,
-            Event::Backward | Event::Fall => -p.punishment_fraction * self.u[w],
+            Event::Backward | Event::Fall => -p.punishment_fraction * self.cols.u[w],
             Event::Neutral => 0.0,
         };
         match event {
@@ -615,7 +684,7 @@ impl ClassifierSystem {
                 let mut g = 1.0;
                 for k in 0..self.chain.len() {
                     if let Some(r) = self.chain[k].filter(|&r| self.learns(r)) {
-                        self.u[r] += g * payoff;
+                        self.cols.u[r] += g * payoff;
                     }
                     g *= self.params.gamma;
                 }
@@ -629,7 +698,7 @@ impl ClassifierSystem {
                 for k in 0..depth {
                     if let Some(r) = self.chain[k].filter(|&r| self.learns(r)) {
                         // −5 % of each punished rule's own utility, discounted by γ^k.
-                        self.u[r] -= g * self.params.punishment_fraction * self.u[r];
+                        self.cols.u[r] -= g * self.params.punishment_fraction * self.cols.u[r];
                     }
                     g *= self.params.gamma;
                 }
@@ -639,14 +708,14 @@ impl ClassifierSystem {
 
         // Taxation, eq (9): definite winners only.
         if w != 0 {
-            self.u[w] *= 1.0 - self.params.c_f;
+            self.cols.u[w] *= 1.0 - self.params.c_f;
         }
 
         // Evaporation, eq (10), on reaching the goal.
         if event == Event::Goal {
             let eta = self.params.eta;
             let start = if self.learns(0) { 0 } else { 1 };
-            for u in &mut self.u[start..] {
+            for u in &mut self.cols.u[start..] {
                 *u *= eta;
             }
         }
@@ -654,7 +723,7 @@ impl ClassifierSystem {
         // Reproduction, eqs (11)–(15), unless the step went back or fell.
         let mut child = None;
         if !matches!(event, Event::Backward | Event::Fall) {
-            let uw = self.u[w];
+            let uw = self.cols.u[w];
             if w == 0 {
                 // Memorization, eqs (11)–(12).
                 let id = self.take_id();
@@ -662,7 +731,7 @@ impl ClassifierSystem {
                 child = Some(Child::Memorized);
             } else if decision.matching < reproduction_threshold(self.params.t_r, uw) {
                 // Generalization, eqs (14)–(15).
-                let wc = generalized_weights(x, &self.v[w], &self.inv_d);
+                let wc = generalized_weights(x, &self.cols.v[w], &self.inv_d);
                 let uc = specificity(&wc) * uw;
                 let id = self.take_id();
                 self.push_row(id, *x, wc, uc, self.action[w]);
@@ -687,33 +756,35 @@ impl ClassifierSystem {
     /// Remove definite rules with u < u_min, keeping row order; remap the chain.
     fn remove_below_min(&mut self) -> usize {
         let u_min = self.params.u_min;
-        if !self.u[1..].iter().any(|&u| u < u_min) {
+        if !self.cols.u[1..].iter().any(|&u| u < u_min) {
             return 0;
         }
         let n = self.len();
         let mut new_row = vec![usize::MAX; n];
         let mut keep = 0;
         for i in 0..n {
-            if i == 0 || self.u[i] >= u_min {
+            if i == 0 || self.cols.u[i] >= u_min {
                 new_row[i] = keep;
                 if keep != i {
                     self.ids[keep] = self.ids[i];
-                    self.v[keep] = self.v[i];
+                    self.cols.v[keep] = self.cols.v[i];
+                    self.cols.scaled_w[keep] = self.cols.scaled_w[i];
+                    self.cols.ln_lambda[keep] = self.cols.ln_lambda[i];
+                    self.cols.u[keep] = self.cols.u[i];
                     self.w[keep] = self.w[i];
-                    self.u[keep] = self.u[i];
                     self.lambda[keep] = self.lambda[i];
-                    self.ln_lambda[keep] = self.ln_lambda[i];
                     self.action[keep] = self.action[i];
                 }
                 keep += 1;
             }
         }
         self.ids.truncate(keep);
-        self.v.truncate(keep);
+        self.cols.v.truncate(keep);
+        self.cols.scaled_w.truncate(keep);
+        self.cols.ln_lambda.truncate(keep);
+        self.cols.u.truncate(keep);
         self.w.truncate(keep);
-        self.u.truncate(keep);
         self.lambda.truncate(keep);
-        self.ln_lambda.truncate(keep);
         self.action.truncate(keep);
         for slot in &mut self.chain {
             *slot = slot.and_then(|r| (new_row[r] != usize::MAX).then_some(new_row[r]));

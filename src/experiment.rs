@@ -10,10 +10,10 @@ use serde::{Deserialize, Serialize};
 use crate::boat::BoatParams;
 use crate::classifier::ClassifierParams;
 use crate::files::{self, FileError};
-use crate::learning::{learn, LearningParams, RunSummary};
+use crate::learning::{learn, LearningParams, LearningRun, RunSummary};
 use crate::outputs::{self, OutputError};
 use crate::plot::{self, Trajectory};
-use crate::robot::RobotSpec;
+use crate::robot::{RobotSpec, EMBEDDED_URDF_LABEL};
 use crate::task::TaskParams;
 use crate::urdf::{self, UrdfError};
 
@@ -78,10 +78,11 @@ impl ExperimentFile {
             path: path.to_path_buf(),
             message: e.to_string().trim_end().to_string(),
         })?;
-        file.validate().map_err(|message| ExperimentError::Invalid {
-            path: path.to_path_buf(),
-            message,
-        })?;
+        file.validate()
+            .map_err(|message| ExperimentError::Invalid {
+                path: path.to_path_buf(),
+                message,
+            })?;
         Ok(file)
     }
 
@@ -137,7 +138,7 @@ impl ExperimentFile {
     pub fn robot(&self) -> Result<(RobotSpec, String), ExperimentError> {
         match &self.urdf {
             Some(p) => Ok((urdf::robot_from_file(p)?, p.display().to_string())),
-            None => Ok((RobotSpec::oct1b(), "models/oct1b.urdf (embedded)".into())),
+            None => Ok((RobotSpec::oct1b(), EMBEDDED_URDF_LABEL.into())),
         }
     }
 }
@@ -150,23 +151,16 @@ pub struct ExperimentResult {
     pub runs: Vec<RunSummary>,
 }
 
-/// Run every seed (in parallel, over the available cores), writing each run's outputs to
-/// `out/seed-<n>/` and the summary to `out/`. `on_episode` is called after every episode
-/// of every run (for progress bars); it must be thread-safe.
-pub fn run(
-    exp: &ExperimentFile,
-    out: &Path,
-    on_episode: &(dyn Fn() + Sync),
-) -> Result<ExperimentResult, ExperimentError> {
-    let (robot, urdf_label) = exp.robot()?;
-    let params = exp.learning_params();
+/// Apply `f` to every item on up to `available_parallelism` threads; results keep the
+/// items' order, so the outcome does not depend on scheduling.
+pub fn parallel_map<T: Sync, R: Send>(items: &[T], f: &(dyn Fn(&T) -> R + Sync)) -> Vec<R> {
     let threads = std::thread::available_parallelism()
         .map(|n| n.get())
         .unwrap_or(1)
-        .min(exp.seeds.len());
+        .min(items.len())
+        .max(1);
     let next = Mutex::new(0usize);
-    let results: Mutex<Vec<Option<Result<(RunSummary, Trajectory), OutputError>>>> =
-        Mutex::new((0..exp.seeds.len()).map(|_| None).collect());
+    let results: Mutex<Vec<Option<R>>> = Mutex::new((0..items.len()).map(|_| None).collect());
     std::thread::scope(|scope| {
         for _ in 0..threads {
             scope.spawn(|| loop {
@@ -176,30 +170,61 @@ pub fn run(
                     *n += 1;
                     i
                 };
-                let Some(&seed) = exp.seeds.get(i) else { break };
-                let run = learn(&robot, &params, seed, exp.episodes, &mut |_| on_episode());
-                let dir = out.join(format!("seed-{seed}"));
-                let res = outputs::write_run(&dir, &run, &urdf_label, &exp.trajectory_episodes)
-                    .map(|s| {
-                        let mut t = outputs::episode_trajectory(&run, exp.episodes);
-                        t.label = format!("seed {seed}");
-                        (s, t)
-                    });
-                results.lock().expect("no worker panics holding the lock")[i] = Some(res);
+                let Some(item) = items.get(i) else { break };
+                let r = f(item);
+                results.lock().expect("no worker panics holding the lock")[i] = Some(r);
             });
         }
     });
-    let mut runs = Vec::new();
-    let mut trajs = Vec::new();
-    for r in results.into_inner().expect("workers finished") {
-        let (s, t) = r.expect("every seed was run")?;
-        runs.push(s);
-        trajs.push(t);
+    results
+        .into_inner()
+        .expect("workers finished")
+        .into_iter()
+        .map(|r| r.expect("every item was processed"))
+        .collect()
+}
+
+/// The learning part of the protocol: one run per seed, in parallel, no outputs.
+pub fn learn_all(
+    exp: &ExperimentFile,
+    robot: &RobotSpec,
+    on_episode: &(dyn Fn() + Sync),
+) -> Vec<LearningRun> {
+    let params = exp.learning_params();
+    parallel_map(&exp.seeds, &|&seed| {
+        learn(robot, &params, seed, exp.episodes, &mut |_| on_episode())
+    })
+}
+
+/// Run every seed, writing each run's outputs to `out/seed-<n>/` and the summary to
+/// `out/`. `on_episode` is called after every episode of every run (progress bars).
+pub fn run(
+    exp: &ExperimentFile,
+    out: &Path,
+    on_episode: &(dyn Fn() + Sync),
+) -> Result<ExperimentResult, ExperimentError> {
+    let (robot, urdf_label) = exp.robot()?;
+    let runs = learn_all(exp, &robot, on_episode);
+    let written = parallel_map(&runs, &|run: &LearningRun| {
+        let dir = out.join(format!("seed-{}", run.seed));
+        outputs::write_run(&dir, run, &urdf_label, &exp.trajectory_episodes)
+    });
+    let mut summaries = Vec::new();
+    for w in written {
+        summaries.push(w?);
     }
+    let trajs: Vec<Trajectory> = runs
+        .iter()
+        .map(|run| {
+            let mut t = outputs::episode_trajectory(run, exp.episodes);
+            t.label = format!("seed {}", run.seed);
+            t
+        })
+        .collect();
     let result = ExperimentResult {
         name: exp.name.clone(),
         episodes: exp.episodes,
-        runs,
+        runs: summaries,
     };
     outputs::write_csv(&out.join("summary.csv"), &result.runs)?;
     files::write_atomic(&out.join("summary.md"), result.markdown().as_bytes())?;

@@ -4,18 +4,20 @@
 //! paper's "virtual boat" model (§4). One episode loop drives any [`body::Body`].
 
 pub mod action;
-pub mod body;
 pub mod boat;
+pub mod body;
 pub mod classifier;
 pub mod episode;
 pub mod experiment;
 pub mod files;
+pub mod history;
 pub mod learning;
 pub mod outputs;
-pub mod ruleset;
-pub mod history;
 pub mod plot;
 pub mod robot;
+pub mod ruleset;
+pub mod sampling;
 pub mod stability;
 pub mod task;
+pub mod trial;
 pub mod urdf;

@@ -11,12 +11,15 @@ use indicatif::{ProgressBar, ProgressStyle};
 use gaitlab::action::Command;
 use gaitlab::boat::{BoatModel, BoatParams, TurnConvention};
 use gaitlab::body::Pose;
+use gaitlab::episode::Mode;
 use gaitlab::experiment::{self, ExperimentFile};
 use gaitlab::files;
 use gaitlab::learning::learn;
 use gaitlab::outputs;
-use gaitlab::robot::RobotSpec;
+use gaitlab::robot::{RobotSpec, EMBEDDED_URDF_LABEL};
+use gaitlab::ruleset::RuleSetFile;
 use gaitlab::stability;
+use gaitlab::trial;
 use gaitlab::urdf;
 
 /// Emergent gaits for the eight-legged OCT1-b: a learning classifier system (Svinin,
@@ -77,6 +80,23 @@ enum Cmd {
         #[arg(long, value_name = "FILE")]
         experiment: Option<PathBuf>,
     },
+    /// Run a learned rule set on the boat model for one episode (the paper's trial motion,
+    /// on the model it learned on): prints the outcome, writes the step log and plots.
+    Trial {
+        /// Rule set written by `learn` or `experiment` (rules.json).
+        #[arg(long, value_name = "FILE")]
+        rules: PathBuf,
+        /// Evaluate without learning (no credit assignment, no new rules); by default
+        /// the classifier system keeps learning during the trial, as in the paper.
+        #[arg(long)]
+        frozen: bool,
+        /// Seed of the trial's random stream [default: the rule set's seed].
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Output directory for steps.csv, gait.svg and trajectory.svg.
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
     /// Run an experiment file: one learning run per seed (the paper: 10 seeds x 90
     /// episodes), a summary table printed and written as summary.csv and summary.md.
     Experiment {
@@ -113,7 +133,10 @@ fn read_commands(path: &Path) -> Result<Vec<(usize, Command)>> {
         out.push((i + 1, c));
     }
     if out.is_empty() {
-        bail!("{}: no commands (the first line is the starting configuration)", path.display());
+        bail!(
+            "{}: no commands (the first line is the starting configuration)",
+            path.display()
+        );
     }
     Ok(out)
 }
@@ -202,7 +225,9 @@ fn learn_cmd(
     let (robot, label) = exp.robot()?;
     let pb = progress(episodes as u64, false);
     pb.set_message(format!("seed {seed}"));
-    let run = learn(&robot, &exp.learning_params(), seed, episodes, &mut |_| pb.inc(1));
+    let run = learn(&robot, &exp.learning_params(), seed, episodes, &mut |_| {
+        pb.inc(1)
+    });
     pb.finish_and_clear();
     let s = outputs::write_run(out, &run, &label, &exp.trajectory_episodes)?;
     println!(
@@ -214,6 +239,37 @@ fn learn_cmd(
         s.final_rules,
         out.display()
     );
+    Ok(())
+}
+
+fn trial_cmd(rules: &Path, frozen: bool, seed: Option<u64>, out: &Option<PathBuf>) -> Result<()> {
+    let file = RuleSetFile::load(rules)?;
+    let robot = if file.urdf == EMBEDDED_URDF_LABEL {
+        RobotSpec::oct1b()
+    } else {
+        urdf::robot_from_file(Path::new(&file.urdf))
+            .with_context(|| format!("{}: field `urdf`", rules.display()))?
+    };
+    let mode = if frozen { Mode::Frozen } else { Mode::Learning };
+    let seed = seed.unwrap_or(file.seed);
+    let t = trial::run_boat_trial(&file, &robot, mode, seed);
+    println!(
+        "{}: {} in {} steps ({} falls, {} steps back), {} rules at the end, seed {seed}",
+        rules.display(),
+        if t.record.reached_goal {
+            "reached the goal"
+        } else {
+            "did not reach the goal"
+        },
+        t.record.steps,
+        t.record.falls,
+        t.record.punishments - t.record.falls,
+        t.record.rules
+    );
+    if let Some(dir) = out {
+        trial::write_trial(dir, &t, &file.params.task)?;
+        println!("Outputs in {}", dir.display());
+    }
     Ok(())
 }
 
@@ -251,6 +307,12 @@ fn main() -> ExitCode {
             out,
             experiment,
         } => learn_cmd(*seed, *episodes, out, experiment),
+        Cmd::Trial {
+            rules,
+            frozen,
+            seed,
+            out,
+        } => trial_cmd(rules, *frozen, *seed, out),
         Cmd::Experiment { file, out, quiet } => experiment_cmd(file, out, *quiet),
     };
     match r {

@@ -12,6 +12,9 @@ use crate::action::{Command, Leg, N_LEGS};
 /// The URDF file shipped with gaitlab, embedded so that every command runs without setup.
 pub const OCT1B_URDF: &str = include_str!("../models/oct1b.urdf");
 
+/// How outputs name the embedded robot description (instead of a path).
+pub const EMBEDDED_URDF_LABEL: &str = "models/oct1b.urdf (embedded)";
+
 /// A rigid part: mass (kg) and centre of mass in the part's own link frame.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MassPoint {
@@ -103,7 +106,7 @@ pub struct Stance {
 impl RobotSpec {
     /// The embedded `models/oct1b.urdf`.
     pub fn oct1b() -> Self {
-        crate::urdf::robot_from_str(OCT1B_URDF, "models/oct1b.urdf (embedded)")
+        crate::urdf::robot_from_str(OCT1B_URDF, EMBEDDED_URDF_LABEL)
             .expect("the embedded URDF is valid (checked by tests)")
     }
 

@@ -18,7 +18,7 @@ const PRISM_HEIGHT: f32 = 100.0;
 /// polygon spanned by `feet` (x, y on the ground): positive inside, negative outside.
 /// `None` when the feet span no polygon (fewer than three, or all on one line).
 pub fn support_margin(feet: &[(f64, f64)], com: (f64, f64)) -> Option<f64> {
-    if feet.len() < 3 {
+    if !spans_polygon(feet) {
         return None;
     }
     let mut pts = Vec::with_capacity(2 * feet.len());
@@ -30,11 +30,20 @@ pub fn support_margin(feet: &[(f64, f64)], com: (f64, f64)) -> Option<f64> {
     let query = Vector::new(com.0 as f32, com.1 as f32, PRISM_HEIGHT / 2.0);
     let proj = hull.project_local_point(query, false);
     let d = (proj.point - query).length() as f64;
-    if !d.is_finite() || d >= (PRISM_HEIGHT / 2.0) as f64 * 0.999 {
-        // The nearest face is a cap: the prism is flat (collinear feet).
-        return None;
-    }
     Some(if proj.is_inside { d } else { -d })
+}
+
+/// Whether the points enclose an area: some triangle of them is not degenerate (twice
+/// its area above 1e-12 m², a 1 µm sliver on a 1 m base).
+fn spans_polygon(feet: &[(f64, f64)]) -> bool {
+    let Some(&(x0, y0)) = feet.first() else {
+        return false;
+    };
+    feet.iter().enumerate().any(|(i, &(xi, yi))| {
+        feet[i + 1..]
+            .iter()
+            .any(|&(xj, yj)| ((xi - x0) * (yj - y0) - (yi - y0) * (xj - x0)).abs() > 1e-12)
+    })
 }
 
 /// Margin of a command on a robot: contact feet are the legs in codes 1 or 2.

@@ -158,19 +158,41 @@ mod tests {
         assert_eq!(t.judge(start, &obs(0.05, 0.0, true)), Event::Forward);
         assert_eq!(t.judge(start, &obs(-0.05, 0.0, true)), Event::Backward);
         assert_eq!(t.judge(start, &obs(0.0, 0.0, true)), Event::Neutral);
-        assert_eq!(t.judge(start, &obs(0.7, 0.0, true)), Event::Goal);
-        assert_eq!(t.judge(start, &obs(0.7, 0.0, false)), Event::Fall);
+        assert_eq!(t.judge(start, &obs(0.75, 0.0, true)), Event::Goal);
+        assert_eq!(t.judge(start, &obs(0.75, 0.0, false)), Event::Fall);
         // Moving sideways around the light at constant distance is neutral.
-        let on_circle = Some(Pose { x: 0.0, y: 0.0, theta: 0.0 });
+        let on_circle = Some(Pose {
+            x: 0.0,
+            y: 0.0,
+            theta: 0.0,
+        });
         assert_eq!(t.judge(on_circle, &obs(2.0, 0.0, true)), Event::Neutral);
         assert_eq!(t.judge(None, &obs(0.5, 0.0, true)), Event::Neutral);
     }
 
     #[test]
-    fn goal_boundary_is_inside() {
+    fn goal_is_the_disc_around_the_light() {
         let t = TaskParams::default();
-        assert!(t.in_goal(&Pose { x: 0.7, y: 0.0, theta: 0.0 }));
-        assert!(!t.in_goal(&Pose { x: 0.69, y: 0.0, theta: 0.0 }));
+        assert!(t.in_goal(&Pose {
+            x: 0.71,
+            y: 0.0,
+            theta: 0.0
+        }));
+        assert!(t.in_goal(&Pose {
+            x: 1.0,
+            y: 0.29,
+            theta: 0.0
+        }));
+        assert!(!t.in_goal(&Pose {
+            x: 1.0,
+            y: 0.31,
+            theta: 0.0
+        }));
+        assert!(!t.in_goal(&Pose {
+            x: 0.69,
+            y: 0.0,
+            theta: 0.0
+        }));
     }
 
     #[test]
