@@ -6,7 +6,8 @@
 //! always the one indefinite rule (W = 0); every other row is a definite rule.
 //!
 //! Order within one step (the same for every body):
-//! 1. [`ClassifierSystem::decide`]: update the sensor ranges d_k with X, match every rule
+//! 1. [`ClassifierSystem::observe`] (when learning) updates the sensor ranges d_k with X;
+//!    [`ClassifierSystem::decide`] matches every rule
 //!    (eqs 3–4), pick the winner by the weighted Boltzmann distribution (eq 5); the
 //!    indefinite winner draws a random command.
 //! 2. The body executes the command; the task classifies the outcome.
@@ -50,6 +51,17 @@ pub enum PunishScope {
     Winner,
 }
 
+/// When a definite winner reproduces a generalized child (eq 13).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Generalization {
+    /// As printed: m_w < θ_r = exp(−T_r u_w). Default.
+    #[default]
+    Paper,
+    /// The other reading of §2.4's prose: θ_r < m_w < 1 (a close but inexact match).
+    Inverted,
+}
+
 /// Parameters of the classifier system, named after the paper's symbols. Defaults are
 /// the paper's §5 values.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -91,6 +103,8 @@ pub struct ClassifierParams {
     pub indefinite_utility: IndefiniteUtility,
     /// Who a punishment reaches. Default `chain`.
     pub punish: PunishScope,
+    /// When a definite winner generalizes (eq 13). Default `paper` (m_w < θ_r).
+    pub generalization: Generalization,
 }
 
 impl Default for ClassifierParams {
@@ -112,6 +126,7 @@ impl Default for ClassifierParams {
             indefinite_lambda: 1.0,
             indefinite_utility: IndefiniteUtility::Learned,
             punish: PunishScope::Chain,
+            generalization: Generalization::Paper,
         }
     }
 }
@@ -421,7 +436,7 @@ pub struct ClassifierSystem {
     action: Vec<Command>,
     ranges: SensorRanges,
     inv_d: SensorVec,
-    /// Rows of the current and previous winners, most recent first (≤ N + 1 entries);
+    /// Rows of the current and previous winners, most recent first (≤ max(N, 1) + 1);
     /// `None` where that winner has since been removed, so that γ^k still counts steps.
     chain: Vec<Option<usize>>,
     next_id: u64,
@@ -661,7 +676,9 @@ impl ClassifierSystem {
         let p = &self.params;
         // The chain of winners, most recent first, at most N + 1 long.
         self.chain.insert(0, Some(w));
-        self.chain.truncate(p.chain_depth + 1);
+        // At least two entries: the bucket brigade needs the previous winner even at N = 0.
+        self.chain.truncate((p.chain_depth + 1).max(2));
+        let depth = self.chain.len().min(p.chain_depth + 1);
 
         // Bucket brigade, eqs (7)–(8), with utilities as they were when w fired.
         if let Some(&Some(prev)) = self.chain.get(1) {
@@ -682,7 +699,7 @@ impl ClassifierSystem {
         match event {
             Event::Goal | Event::Forward => {
                 let mut g = 1.0;
-                for k in 0..self.chain.len() {
+                for k in 0..depth {
                     if let Some(r) = self.chain[k].filter(|&r| self.learns(r)) {
                         self.cols.u[r] += g * payoff;
                     }
@@ -691,7 +708,7 @@ impl ClassifierSystem {
             }
             Event::Backward | Event::Fall => {
                 let depth = match self.params.punish {
-                    PunishScope::Chain => self.chain.len(),
+                    PunishScope::Chain => depth,
                     PunishScope::Winner => 1,
                 };
                 let mut g = 1.0;
@@ -729,7 +746,7 @@ impl ClassifierSystem {
                 let id = self.take_id();
                 self.push_row(id, *x, [1.0; N_S], uw, decision.action);
                 child = Some(Child::Memorized);
-            } else if decision.matching < reproduction_threshold(self.params.t_r, uw) {
+            } else if self.generalizes(decision.matching, uw) {
                 // Generalization, eqs (14)–(15).
                 let wc = generalized_weights(x, &self.cols.v[w], &self.inv_d);
                 let uc = specificity(&wc) * uw;
@@ -744,6 +761,15 @@ impl ClassifierSystem {
             payoff,
             child,
             removed,
+        }
+    }
+
+    /// Eq (13): whether a definite winner with matching rate m and utility u generalizes.
+    fn generalizes(&self, m: f64, u: f64) -> bool {
+        let theta_r = reproduction_threshold(self.params.t_r, u);
+        match self.params.generalization {
+            Generalization::Paper => m < theta_r,
+            Generalization::Inverted => m > theta_r && m < 1.0,
         }
     }
 
@@ -762,9 +788,9 @@ impl ClassifierSystem {
         let n = self.len();
         let mut new_row = vec![usize::MAX; n];
         let mut keep = 0;
-        for i in 0..n {
+        for (i, slot) in new_row.iter_mut().enumerate() {
             if i == 0 || self.cols.u[i] >= u_min {
-                new_row[i] = keep;
+                *slot = keep;
                 if keep != i {
                     self.ids[keep] = self.ids[i];
                     self.cols.v[keep] = self.cols.v[i];
@@ -802,5 +828,68 @@ impl ClassifierSystem {
         let id = self.take_id();
         self.push_row(id, v, w, u, action);
         self.len() - 1
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A system whose sensor ranges are d_k = 10 on every sensor.
+    fn with_ranges(params: ClassifierParams) -> ClassifierSystem {
+        let mut cs = ClassifierSystem::new(params);
+        cs.observe(&[0.0; N_S]);
+        cs.observe(&[10.0; N_S]);
+        cs
+    }
+
+    fn fire(cs: &mut ClassifierSystem, row: usize, x: &SensorVec, event: Event) -> Credit {
+        let d = Decision {
+            index: row,
+            id: cs.rule(row).id,
+            action: cs.rule(row).action,
+            matching: cs.matching(row, x),
+        };
+        cs.reinforce(&d, x, event)
+    }
+
+    #[test]
+    fn inverted_generalization_takes_close_inexact_matches_only() {
+        let params = ClassifierParams {
+            generalization: Generalization::Inverted,
+            c_f: 0.0,
+            ..ClassifierParams::default()
+        };
+        let mut cs = with_ranges(params);
+        let r = cs.insert_rule([0.0; N_S], [1.0; N_S], 20.0, Command::STANDING);
+        // One sensor off by d/10: σ² = (1/10)²/16, m = e^−0.0625 > θ_r = e^−10.
+        let mut x = [0.0; N_S];
+        x[0] = 1.0;
+        assert_eq!(
+            fire(&mut cs, r, &x, Event::Neutral).child,
+            Some(Child::Generalized)
+        );
+        // An exact match (m = 1) would only clone the parent: no child.
+        assert_eq!(fire(&mut cs, r, &[0.0; N_S], Event::Neutral).child, None);
+        // A poor match (m < θ_r) does not generalize in this reading.
+        assert_eq!(fire(&mut cs, r, &[10.0; N_S], Event::Neutral).child, None);
+    }
+
+    #[test]
+    fn paper_generalization_takes_poor_matches_only() {
+        let params = ClassifierParams {
+            c_f: 0.0,
+            ..ClassifierParams::default()
+        };
+        let mut cs = with_ranges(params);
+        let r = cs.insert_rule([0.0; N_S], [1.0; N_S], 20.0, Command::STANDING);
+        let mut x = [0.0; N_S];
+        x[0] = 1.0;
+        assert_eq!(fire(&mut cs, r, &x, Event::Neutral).child, None);
+        // σ² = 1, m = e^−100 < θ_r = e^−10.
+        assert_eq!(
+            fire(&mut cs, r, &[10.0; N_S], Event::Neutral).child,
+            Some(Child::Generalized)
+        );
     }
 }

@@ -111,6 +111,14 @@ enum Cmd {
     },
 }
 
+/// Print a line to stdout; a closed pipe (`gaitlab stability | head -1`) is not an error.
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout().lock(), $($t)*);
+    }};
+}
+
 fn load_robot(path: &Option<PathBuf>) -> Result<RobotSpec> {
     Ok(match path {
         Some(p) => urdf::robot_from_file(p)?,
@@ -168,7 +176,7 @@ fn boat(commands: &Path, turn: TurnConvention, urdf: &Option<PathBuf>) -> Result
             s.stable as u8
         ));
     }
-    print!("{out}");
+    say!("{}", out.trim_end());
     Ok(())
 }
 
@@ -179,16 +187,16 @@ fn stability_cmd(urdf: &Option<PathBuf>, min_margin: f64) -> Result<()> {
     let robot = load_robot(urdf)?;
     let c = stability::census(&robot, min_margin);
     let pct = |n: usize, of: usize| 100.0 * n as f64 / of as f64;
-    println!(
+    say!(
         "unstable commands: {} of 65536 ({:.1} %)",
         c.unstable_commands,
         pct(c.unstable_commands, 65536)
     );
-    println!(
+    say!(
         "lift patterns (of 256): {} always unstable, {} depend on the beta choices, {} always stable",
         c.unstable_patterns, c.mixed_patterns, c.stable_patterns
     );
-    println!(
+    say!(
         "paper (section 3): roughly half, 125 x 2^8 = 32000 ({:.1} %)",
         pct(32000, 65536)
     );
@@ -230,7 +238,7 @@ fn learn_cmd(
     });
     pb.finish_and_clear();
     let s = outputs::write_run(out, &run, &label, &exp.trajectory_episodes)?;
-    println!(
+    say!(
         "seed {seed}: goal reached in {} of {episodes} episodes ({} of the last {}); steps stabilized at episode {}; {} rules. Outputs in {}",
         s.goals,
         s.late_goals,
@@ -253,7 +261,7 @@ fn trial_cmd(rules: &Path, frozen: bool, seed: Option<u64>, out: &Option<PathBuf
     let mode = if frozen { Mode::Frozen } else { Mode::Learning };
     let seed = seed.unwrap_or(file.seed);
     let t = trial::run_boat_trial(&file, &robot, mode, seed);
-    println!(
+    say!(
         "{}: {} in {} steps ({} falls, {} steps back), {} rules at the end, seed {seed}",
         rules.display(),
         if t.record.reached_goal {
@@ -268,7 +276,7 @@ fn trial_cmd(rules: &Path, frozen: bool, seed: Option<u64>, out: &Option<PathBuf
     );
     if let Some(dir) = out {
         trial::write_trial(dir, &t, &file.params.task)?;
-        println!("Outputs in {}", dir.display());
+        say!("Outputs in {}", dir.display());
     }
     Ok(())
 }
@@ -283,8 +291,8 @@ fn experiment_cmd(file: &Path, out: &Option<PathBuf>, quiet: bool) -> Result<()>
     let started = std::time::Instant::now();
     let result = experiment::run(&exp, &out, &|| pb.inc(1))?;
     pb.finish_and_clear();
-    print!("{}", result.markdown());
-    println!(
+    say!("{}", result.markdown().trim_end());
+    say!(
         "\nOutputs in {} ({:.2} s)",
         out.display(),
         started.elapsed().as_secs_f64()

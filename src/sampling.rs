@@ -14,8 +14,9 @@ pub const CUTOFF: f64 = 50.0;
 /// Rules per block of the two-level cumulative sum.
 const BLOCK: usize = 16;
 
-const LN2_HI: f64 = 6.931_471_803_691_238_2e-1;
-const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+// ln 2 split as in fdlibm: the high part has trailing zero bits, so k·LN2_HI is exact.
+const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
 const LOG2_E: f64 = std::f64::consts::LOG2_E;
 /// 1.5 · 2^52: adding it rounds a small double to an integer in its low mantissa bits.
 const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
