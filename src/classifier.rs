@@ -242,7 +242,6 @@ fn log_weights_portable(
     inv_t: f64,
     out: &mut [f64],
 ) -> f64 {
-    let mut max = f64::NEG_INFINITY;
     let n = out.len();
     let (v, a, ln_lambda, u) = (
         &rules.v[..n],
@@ -251,11 +250,18 @@ fn log_weights_portable(
         &rules.u[..n],
     );
     for j in 0..n {
-        let l = -t_m * sigma2_scaled(x, &v[j], &a[j]) + ln_lambda[j] + u[j] * inv_t;
-        out[j] = l;
-        max = max.max(l);
+        out[j] = -t_m * sigma2_scaled(x, &v[j], &a[j]) + ln_lambda[j] + u[j] * inv_t;
     }
-    max
+    // The maximum in a separate pass over four lanes: folded into the loop above, its
+    // dependency chain was the bottleneck. NaN cannot occur (finite inputs).
+    let mut m = [f64::NEG_INFINITY; 4];
+    for quad in out.chunks(4) {
+        for (m, &l) in m.iter_mut().zip(quad) {
+            *m = if l > *m { l } else { *m };
+        }
+    }
+    m.into_iter()
+        .fold(f64::NEG_INFINITY, |a, b| if b > a { b } else { a })
 }
 
 /// The same loop compiled for AVX2 (no FMA, so the results are bit-identical).

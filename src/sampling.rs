@@ -26,8 +26,11 @@ const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
 pub fn exp_rel(d: f64) -> f64 {
     let keep = d >= -CUTOFF; // false for NaN
     let d = if keep { d } else { 0.0 };
-    // d = k ln2 + r, |r| ≤ ln2/2.
-    let kf = (d * LOG2_E + ROUND_MAGIC) - ROUND_MAGIC;
+    // d = k ln2 + r, |r| ≤ ln2/2. Adding ROUND_MAGIC puts k in the low mantissa bits, so
+    // k is read with integer arithmetic (which vectorizes) instead of a float→int cast.
+    let t = d * LOG2_E + ROUND_MAGIC;
+    let kf = t - ROUND_MAGIC;
+    let k_bits = t.to_bits().wrapping_sub(ROUND_MAGIC.to_bits());
     let r = (d - kf * LN2_HI) - kf * LN2_LO;
     // e^r by Horner on the Taylor series to r^13 (truncation < 1e-17 for |r| ≤ 0.35).
     let mut p = 1.0 / 6_227_020_800.0;
@@ -45,7 +48,7 @@ pub fn exp_rel(d: f64) -> f64 {
     p = p * r + 1.0;
     p = p * r + 1.0;
     // 2^k, k ∈ [−73, 0], built from its exponent bits.
-    let two_k = f64::from_bits((((kf as i64) + 1023) as u64) << 52);
+    let two_k = f64::from_bits(k_bits.wrapping_add(1023) << 52);
     if keep {
         p * two_k
     } else {
@@ -56,12 +59,17 @@ pub fn exp_rel(d: f64) -> f64 {
 /// Replace log-weights by weights relative to `max` and return the block sums.
 #[inline(always)]
 fn weights_portable(log_w: &mut [f64], max: f64, blocks: &mut Vec<f64>) {
+    for l in log_w.iter_mut() {
+        *l = exp_rel(*l - max);
+    }
     blocks.clear();
-    for chunk in log_w.chunks_mut(BLOCK) {
+    for chunk in log_w.chunks(BLOCK) {
+        // Fixed summation order: four interleaved partial sums, then a pairwise finish.
         let mut acc = [0.0; 4];
-        for (i, l) in chunk.iter_mut().enumerate() {
-            *l = exp_rel(*l - max);
-            acc[i % 4] += *l;
+        for quad in chunk.chunks(4) {
+            for (a, &e) in acc.iter_mut().zip(quad) {
+                *a += e;
+            }
         }
         blocks.push((acc[0] + acc[1]) + (acc[2] + acc[3]));
     }
