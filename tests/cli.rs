@@ -317,3 +317,37 @@ fn experiment_writes_summary_and_per_seed_outputs() {
     }
     assert!(out.join("trajectories.svg").exists());
 }
+
+#[test]
+fn a_closed_stdout_pipe_is_not_a_panic() {
+    use std::process::Stdio;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+        .arg("stability")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take()); // like `gaitlab stability | head -0`
+    let o = child.wait_with_output().unwrap();
+    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+}
+
+#[test]
+fn every_subcommand_explains_its_flags() {
+    for (cmd, flags) in [
+        ("boat", &["--commands", "--turn", "--urdf"][..]),
+        ("stability", &["--urdf", "--min-margin"][..]),
+        (
+            "learn",
+            &["--seed", "--episodes", "--out", "--experiment"][..],
+        ),
+        ("trial", &["--rules", "--frozen", "--seed", "--out"][..]),
+        ("experiment", &["--out", "--quiet"][..]),
+    ] {
+        let o = gaitlab(&[cmd, "--help"]);
+        assert!(o.status.success(), "{cmd} --help");
+        for f in flags {
+            assert!(stdout(&o).contains(f), "{cmd} --help lacks {f}");
+        }
+    }
+}
