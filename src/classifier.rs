@@ -1,9 +1,17 @@
 //! The learning classifier system of the paper (§2, eqs 1–15) in continuous state and
 //! action spaces, with the decisions of DESIGN.md §3.
 //!
-//! Rules are stored column-wise (one contiguous array per field) so that the matching
-//! loop over all rules — the hot loop — reads memory in order and vectorizes. Row 0 is
-//! always the one indefinite rule (W = 0); every other row is a definite rule.
+//! Rules are stored column-wise so that the matching loop over all rules — the hot loop —
+//! reads memory in order and vectorizes. The sensor vectors are blocked and transposed (an
+//! array of structures of arrays): 4 rules per block (one AVX2 register of f64), sensor k
+//! of those rules contiguous, so that one vector register holds sensor k of 4 rules and σ²
+//! of the 4 rules is computed side by side in its lanes, with no horizontal sums (one rule
+//! per `[f64; 16]` ended each σ² in a horizontal reduction, the bottleneck). V and
+//! W ⊙ (1/d), what matching reads, are interleaved per sensor in one array; W is blocked
+//! alike in its own. Each lane repeats the floating-point operations of one rule's σ² in
+//! the same order, so the results do not depend on the layout or the instruction set.
+//! u and ln λ are plain arrays, one entry per rule. Row 0 is always the one indefinite
+//! rule (W = 0); every other row is a definite rule.
 //!
 //! Order within one step (the same for every body):
 //! 1. [`ClassifierSystem::observe`] (when learning) updates the sensor ranges d_k with X;
@@ -217,9 +225,9 @@ pub fn sigma2(x: &SensorVec, v: &SensorVec, w: &SensorVec, inv_d: &SensorVec) ->
     sigma2_scaled(x, v, &scale(w, inv_d))
 }
 
-/// Eq (3) with the weights pre-divided by d_k (`a_k = w_k / d_k`). Four independent
-/// partial sums let the compiler keep the 16 terms in vector registers; the order of the
-/// additions is fixed here, so every instruction set gives the same bits.
+/// Eq (3) with the weights pre-divided by d_k (`a_k = w_k / d_k`). Four partial sums
+/// (sensors k ≡ l mod 4) and a pairwise finish: the order of the additions is fixed here,
+/// and [`sigma2_lanes`] repeats it exactly, so every path gives the same bits.
 #[inline(always)]
 fn sigma2_scaled(x: &SensorVec, v: &SensorVec, a: &SensorVec) -> f64 {
     let mut acc = [0.0; 4];
@@ -232,8 +240,31 @@ fn sigma2_scaled(x: &SensorVec, v: &SensorVec, a: &SensorVec) -> f64 {
     ((acc[0] + acc[1]) + (acc[2] + acc[3])) / N_S as f64
 }
 
-/// ln of the eq (5) numerator, −T_m σ_j² + ln λ_j + u_j/T, of every rule into `out`;
-/// returns the largest. The hot loop of a decision.
+/// [`sigma2_scaled`] of the [`LANES`] rules of one block at once. Each lane performs the
+/// very operations of `sigma2_scaled` in the same order; the rules sit side by side in
+/// the lanes of a vector, so the loop is plain vertical arithmetic and the per-rule sums
+/// need no horizontal reduction.
+#[inline(always)]
+fn sigma2_lanes(x: &SensorVec, va: &MatchBlock) -> Lanes {
+    let mut acc = [[0.0; LANES]; 4];
+    for k in (0..N_S).step_by(4) {
+        for l in 0..4 {
+            let [vk, ak] = &va.0[k + l];
+            for r in 0..LANES {
+                let t = (x[k + l] - vk[r]) * ak[r];
+                acc[l][r] += t * t;
+            }
+        }
+    }
+    let mut s2 = [0.0; LANES];
+    for r in 0..LANES {
+        s2[r] = ((acc[0][r] + acc[1][r]) + (acc[2][r] + acc[3][r])) / N_S as f64;
+    }
+    s2
+}
+
+/// ln of the eq (5) numerator, −T_m σ_j² + ln λ_j + u_j/T, of every rule into `out`
+/// (`out.len()` = number of rules); returns the largest. The hot loop of a decision.
 #[inline(always)]
 fn log_weights_portable(
     x: &SensorVec,
@@ -243,21 +274,36 @@ fn log_weights_portable(
     out: &mut [f64],
 ) -> f64 {
     let n = out.len();
-    let (v, a, ln_lambda, u) = (
-        &rules.v[..n],
-        &rules.scaled_w[..n],
-        &rules.ln_lambda[..n],
-        &rules.u[..n],
-    );
-    for j in 0..n {
-        out[j] = -t_m * sigma2_scaled(x, &v[j], &a[j]) + ln_lambda[j] + u[j] * inv_t;
-    }
-    // The maximum in a separate pass over four lanes: folded into the loop above, its
-    // dependency chain was the bottleneck. NaN cannot occur (finite inputs).
-    let mut m = [f64::NEG_INFINITY; 4];
-    for quad in out.chunks(4) {
-        for (m, &l) in m.iter_mut().zip(quad) {
-            *m = if l > *m { l } else { *m };
+    assert_eq!(n, rules.len());
+    let log_weight = |s2: f64, ln_lambda: f64, u: f64| -t_m * s2 + ln_lambda + u * inv_t;
+    // The maximum per lane (rule j in lane j mod LANES), folded at the end: one vector
+    // max per block, so it no longer needs a pass of its own. NaN cannot occur (finite
+    // inputs).
+    let mut m = [f64::NEG_INFINITY; LANES];
+    // One loop over all blocks, the partial last one included: with the tail handled
+    // after the loop (a second inlined `sigma2_lanes`), LLVM vectorized the main loop
+    // across sensors instead of lanes, with shuffles, slower than one rule per row.
+    for (b, va) in rules.va.iter().enumerate() {
+        let s2 = sigma2_lanes(x, va);
+        let j0 = b * LANES;
+        if let (Some(o), Some(ll), Some(u)) = (
+            out.get_mut(j0..j0 + LANES),
+            rules.ln_lambda.get(j0..j0 + LANES),
+            rules.u.get(j0..j0 + LANES),
+        ) {
+            for r in 0..LANES {
+                let l = log_weight(s2[r], ll[r], u[r]);
+                o[r] = l;
+                m[r] = if l > m[r] { l } else { m[r] };
+            }
+        } else {
+            // The partial last block: its padding lanes (V = 0, W ⊙ 1/d = 0) are
+            // computed but never written, so they cannot win.
+            for r in 0..n - j0 {
+                let l = log_weight(s2[r], rules.ln_lambda[j0 + r], rules.u[j0 + r]);
+                out[j0 + r] = l;
+                m[r] = if l > m[r] { l } else { m[r] };
+            }
         }
     }
     m.into_iter()
@@ -303,14 +349,147 @@ fn scale(w: &SensorVec, inv_d: &SensorVec) -> SensorVec {
     a
 }
 
-/// The per-rule arrays the matching loop reads, one contiguous array per field.
+/// Rules per block of the transposed sensor vectors: one AVX2 register of f64. 8 (two
+/// registers per sensor) measured no faster.
+const LANES: usize = 4;
+/// One value per lane of a block.
+type Lanes = [f64; LANES];
+
+/// F sensor vectors of each of the [`LANES`] rules of a block, transposed to
+/// `[k][field][lane]`: sensor k of one field of all the block's rules is one aligned
+/// vector load. Lanes past the last rule are zero.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+struct Transposed<const F: usize>([[Lanes; F]; N_S]);
+
+/// V (field 0) and W ⊙ (1/d) (field 1), interleaved per sensor: the matching loop reads
+/// one stream, in order.
+type MatchBlock = Transposed<2>;
+const V: usize = 0;
+const A: usize = 1;
+
+/// W alone: read only to refresh W ⊙ (1/d) and to report rules, so kept out of the
+/// matching stream.
+type WBlock = Transposed<1>;
+
+impl<const F: usize> Transposed<F> {
+    const ZERO: Self = Transposed([[[0.0; LANES]; F]; N_S]);
+
+    fn get(&self, field: usize, lane: usize) -> SensorVec {
+        std::array::from_fn(|k| self.0[k][field][lane])
+    }
+
+    fn set(&mut self, field: usize, lane: usize, s: &SensorVec) {
+        for (fields, &sk) in self.0.iter_mut().zip(s) {
+            fields[field][lane] = sk;
+        }
+    }
+}
+
+/// Copy rule `from` over rule `to` (`from` ≥ `to`, as in an order-preserving compaction)
+/// in a blocked array.
+fn copy_rule<const F: usize>(blocks: &mut [Transposed<F>], from: usize, to: usize) {
+    debug_assert!(from >= to);
+    let (fb, tb) = (from / LANES, to / LANES);
+    let (fl, tl) = (from % LANES, to % LANES);
+    if fb == tb {
+        for fields in &mut blocks[fb].0 {
+            for f in fields {
+                f[tl] = f[fl];
+            }
+        }
+    } else {
+        let (lo, hi) = blocks.split_at_mut(fb);
+        for (dst, src) in lo[tb].0.iter_mut().zip(&hi[0].0) {
+            for (d, s) in dst.iter_mut().zip(src) {
+                d[tl] = s[fl];
+            }
+        }
+    }
+}
+
+/// Keep the first n rules of a blocked array; the freed lanes of the last block become
+/// zero padding again.
+fn truncate_rules<const F: usize>(blocks: &mut Vec<Transposed<F>>, n: usize) {
+    blocks.truncate(n.div_ceil(LANES));
+    let used = n % LANES; // lanes in use in a partial last block
+    if let (true, Some(last)) = (used != 0, blocks.last_mut()) {
+        for fields in &mut last.0 {
+            for f in fields {
+                f[used..].fill(0.0);
+            }
+        }
+    }
+}
+
+/// The per-rule arrays the matching loop reads. Rule i is lane i % LANES of block
+/// i / LANES in `va` and `w`, and entry i of `ln_lambda` and `u`.
 #[derive(Clone, Debug, Default)]
 struct RuleColumns {
-    v: Vec<SensorVec>,
-    /// W ⊙ (1/d), refreshed whenever the sensor ranges change.
-    scaled_w: Vec<SensorVec>,
+    /// V and W ⊙ (1/d); the latter refreshed whenever the sensor ranges change.
+    va: Vec<MatchBlock>,
+    w: Vec<WBlock>,
     ln_lambda: Vec<f64>,
     u: Vec<f64>,
+}
+
+impl RuleColumns {
+    fn len(&self) -> usize {
+        self.u.len()
+    }
+
+    fn push(&mut self, v: &SensorVec, w: &SensorVec, inv_d: &SensorVec, ln_lambda: f64, u: f64) {
+        let (b, lane) = (self.len() / LANES, self.len() % LANES);
+        if lane == 0 {
+            self.va.push(MatchBlock::ZERO);
+            self.w.push(WBlock::ZERO);
+        }
+        self.va[b].set(V, lane, v);
+        self.va[b].set(A, lane, &scale(w, inv_d));
+        self.w[b].set(0, lane, w);
+        self.ln_lambda.push(ln_lambda);
+        self.u.push(u);
+    }
+
+    fn v(&self, i: usize) -> SensorVec {
+        self.va[i / LANES].get(V, i % LANES)
+    }
+
+    fn scaled_w(&self, i: usize) -> SensorVec {
+        self.va[i / LANES].get(A, i % LANES)
+    }
+
+    fn w(&self, i: usize) -> SensorVec {
+        self.w[i / LANES].get(0, i % LANES)
+    }
+
+    /// Copy rule `from` over rule `to` (`from` ≥ `to`).
+    fn copy_row(&mut self, from: usize, to: usize) {
+        copy_rule(&mut self.va, from, to);
+        copy_rule(&mut self.w, from, to);
+        self.ln_lambda[to] = self.ln_lambda[from];
+        self.u[to] = self.u[from];
+    }
+
+    /// Keep the first n rules.
+    fn truncate(&mut self, n: usize) {
+        truncate_rules(&mut self.va, n);
+        truncate_rules(&mut self.w, n);
+        self.ln_lambda.truncate(n);
+        self.u.truncate(n);
+    }
+
+    /// Recompute W ⊙ inv_d for every rule, the same product as [`scale`] (padding lanes
+    /// stay 0 · inv_d = 0).
+    fn rescale(&mut self, inv_d: &SensorVec) {
+        for (va, w) in self.va.iter_mut().zip(&self.w) {
+            for ((va_k, [w_k]), &inv_dk) in va.0.iter_mut().zip(&w.0).zip(inv_d) {
+                for (a, &w) in va_k[A].iter_mut().zip(w_k) {
+                    *a = w * inv_dk;
+                }
+            }
+        }
+    }
 }
 
 /// Eq (4): matching rate.
@@ -434,9 +613,8 @@ pub struct Credit {
 pub struct ClassifierSystem {
     params: ClassifierParams,
     ids: Vec<u64>,
-    /// V, W ⊙ (1/d), ln λ and u: what the matching loop reads.
+    /// V, W ⊙ (1/d), ln λ and u (what the matching loop reads), and W.
     cols: RuleColumns,
-    w: Vec<SensorVec>,
     /// λ per rule (eq 2); for the indefinite rule the eq (5) stand-in.
     lambda: Vec<f64>,
     action: Vec<Command>,
@@ -458,7 +636,6 @@ impl ClassifierSystem {
         let mut cs = ClassifierSystem {
             ids: Vec::new(),
             cols: RuleColumns::default(),
-            w: Vec::new(),
             lambda: Vec::new(),
             action: Vec::new(),
             ranges: SensorRanges::new(),
@@ -528,7 +705,6 @@ impl ClassifierSystem {
         let mut cs = ClassifierSystem::new(params);
         cs.ids.clear();
         cs.cols = RuleColumns::default();
-        cs.w.clear();
         cs.lambda.clear();
         cs.action.clear();
         cs.ranges = ranges;
@@ -547,11 +723,7 @@ impl ClassifierSystem {
             specificity(&w)
         };
         self.ids.push(id);
-        self.cols.v.push(v);
-        self.cols.scaled_w.push(scale(&w, &self.inv_d));
-        self.cols.ln_lambda.push(lambda.ln());
-        self.cols.u.push(u);
-        self.w.push(w);
+        self.cols.push(&v, &w, &self.inv_d, lambda.ln(), u);
         self.lambda.push(lambda);
         self.action.push(action);
     }
@@ -562,7 +734,7 @@ impl ClassifierSystem {
 
     /// n_r, the number of rules (the indefinite rule included).
     pub fn len(&self) -> usize {
-        self.cols.u.len()
+        self.cols.len()
     }
 
     /// Never true: the indefinite rule always exists.
@@ -594,8 +766,8 @@ impl ClassifierSystem {
     pub fn rule(&self, i: usize) -> Rule {
         Rule {
             id: self.ids[i],
-            v: self.cols.v[i],
-            w: self.w[i],
+            v: self.cols.v(i),
+            w: self.cols.w(i),
             u: self.cols.u[i],
             action: self.action[i],
         }
@@ -619,9 +791,7 @@ impl ClassifierSystem {
     pub fn observe(&mut self, x: &SensorVec) {
         if self.ranges.observe(x) {
             self.inv_d = self.ranges.inv_d();
-            for (a, w) in self.cols.scaled_w.iter_mut().zip(&self.w) {
-                *a = scale(w, &self.inv_d);
-            }
+            self.cols.rescale(&self.inv_d);
         }
     }
 
@@ -642,7 +812,7 @@ impl ClassifierSystem {
     pub fn matching(&self, i: usize, x: &SensorVec) -> f64 {
         matching_rate(
             self.params.t_m,
-            sigma2_scaled(x, &self.cols.v[i], &self.cols.scaled_w[i]),
+            sigma2_scaled(x, &self.cols.v(i), &self.cols.scaled_w(i)),
         )
     }
 
@@ -754,7 +924,7 @@ impl ClassifierSystem {
                 child = Some(Child::Memorized);
             } else if self.generalizes(decision.matching, uw) {
                 // Generalization, eqs (14)–(15).
-                let wc = generalized_weights(x, &self.cols.v[w], &self.inv_d);
+                let wc = generalized_weights(x, &self.cols.v(w), &self.inv_d);
                 let uc = specificity(&wc) * uw;
                 let id = self.take_id();
                 self.push_row(id, *x, wc, uc, self.action[w]);
@@ -799,11 +969,7 @@ impl ClassifierSystem {
                 *slot = keep;
                 if keep != i {
                     self.ids[keep] = self.ids[i];
-                    self.cols.v[keep] = self.cols.v[i];
-                    self.cols.scaled_w[keep] = self.cols.scaled_w[i];
-                    self.cols.ln_lambda[keep] = self.cols.ln_lambda[i];
-                    self.cols.u[keep] = self.cols.u[i];
-                    self.w[keep] = self.w[i];
+                    self.cols.copy_row(i, keep);
                     self.lambda[keep] = self.lambda[i];
                     self.action[keep] = self.action[i];
                 }
@@ -811,11 +977,7 @@ impl ClassifierSystem {
             }
         }
         self.ids.truncate(keep);
-        self.cols.v.truncate(keep);
-        self.cols.scaled_w.truncate(keep);
-        self.cols.ln_lambda.truncate(keep);
-        self.cols.u.truncate(keep);
-        self.w.truncate(keep);
+        self.cols.truncate(keep);
         self.lambda.truncate(keep);
         self.action.truncate(keep);
         for slot in &mut self.chain {
@@ -857,6 +1019,150 @@ mod tests {
             matching: cs.matching(row, x),
         };
         cs.reinforce(&d, x, event)
+    }
+
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    /// A system with random sensor ranges (one sensor never varies: 1/d = 0) and n − 1
+    /// random definite rules, some W entries exactly 0 or 1.
+    fn random_system(n: usize, rng: &mut ChaCha8Rng) -> ClassifierSystem {
+        let mut cs = ClassifierSystem::new(ClassifierParams::default());
+        for _ in 0..20 {
+            let mut x: SensorVec = std::array::from_fn(|_| rng.random_range(-45.0..45.0));
+            x[3] = 7.0;
+            cs.observe(&x);
+        }
+        while cs.len() < n {
+            let v = std::array::from_fn(|_| rng.random_range(-45.0..45.0));
+            let w = std::array::from_fn(|_| match rng.random_range(0..8) {
+                0 => 0.0,
+                1 => 1.0,
+                _ => rng.random_range(0.0..1.0),
+            });
+            cs.insert_rule(v, w, rng.random_range(5.0..40.0), Command::STANDING);
+        }
+        cs
+    }
+
+    /// The log-weights rule by rule, as computed before the blocked layout.
+    fn reference_log_weights(cs: &ClassifierSystem, x: &SensorVec) -> Vec<f64> {
+        let (t_m, inv_t) = (cs.params.t_m, 1.0 / cs.params.temperature);
+        (0..cs.len())
+            .map(|j| {
+                let r = cs.rule(j);
+                let a = scale(&r.w, &cs.inv_d);
+                -t_m * sigma2_scaled(x, &r.v, &a) + cs.lambda[j].ln() + r.u * inv_t
+            })
+            .collect()
+    }
+
+    fn bits(v: &[f64]) -> Vec<u64> {
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    /// Every padding lane (past the last rule) of the last block is zero.
+    fn padding_is_zero(cs: &ClassifierSystem) -> bool {
+        let n = cs.len();
+        let lanes = n % LANES..if n % LANES == 0 { 0 } else { LANES };
+        let last_va = cs.cols.va.last().unwrap();
+        let last_w = cs.cols.w.last().unwrap();
+        cs.cols.va.len() == n.div_ceil(LANES)
+            && cs.cols.w.len() == n.div_ceil(LANES)
+            && lanes.into_iter().all(|l| {
+                last_va.get(V, l) == [0.0; N_S]
+                    && last_va.get(A, l) == [0.0; N_S]
+                    && last_w.get(0, l) == [0.0; N_S]
+            })
+    }
+
+    #[test]
+    fn blocked_log_weights_equal_the_per_rule_ones_bit_for_bit() {
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        for n in [1, 2, 3, 4, 5, 6, 7, 8, 9, 17, 333] {
+            let mut cs = random_system(n, &mut rng);
+            for _ in 0..5 {
+                let x: SensorVec = std::array::from_fn(|_| rng.random_range(-45.0..45.0));
+                let want = reference_log_weights(&cs, &x);
+                let max = cs.log_weights(&x);
+                assert_eq!(bits(&cs.scratch), bits(&want), "n = {n}");
+                let want_max = want.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                assert_eq!(max.to_bits(), want_max.to_bits(), "n = {n}");
+            }
+            assert!(padding_is_zero(&cs), "n = {n}");
+        }
+    }
+
+    #[test]
+    fn avx2_and_portable_log_weights_give_the_same_bits() {
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        for n in [1, 3, 299, 300, 301] {
+            let cs = random_system(n, &mut rng);
+            let inv_t = 1.0 / cs.params.temperature;
+            for _ in 0..5 {
+                let x: SensorVec = std::array::from_fn(|_| rng.random_range(-45.0..45.0));
+                let mut portable = vec![0.0; n];
+                let max_p = log_weights_portable(&x, &cs.cols, cs.params.t_m, inv_t, &mut portable);
+                let mut dispatched = vec![0.0; n];
+                let max_d =
+                    log_weights_dispatch(&x, &cs.cols, cs.params.t_m, inv_t, &mut dispatched);
+                assert_eq!(bits(&portable), bits(&dispatched), "n = {n}");
+                assert_eq!(max_p.to_bits(), max_d.to_bits());
+                #[cfg(target_arch = "x86_64")]
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    let mut avx2 = vec![0.0; n];
+                    // SAFETY: the CPU supports AVX2 (checked just above).
+                    let max_a =
+                        unsafe { log_weights_avx2(&x, &cs.cols, cs.params.t_m, inv_t, &mut avx2) };
+                    assert_eq!(bits(&portable), bits(&avx2), "n = {n}");
+                    assert_eq!(max_p.to_bits(), max_a.to_bits());
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn removal_and_range_changes_keep_the_blocked_layout_consistent() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut cs = random_system(203, &mut rng);
+        let before = cs.rules();
+        let u_min = cs.params.u_min;
+        let removed = cs.remove_below_min();
+        let kept: Vec<Rule> = before
+            .into_iter()
+            .enumerate()
+            .filter(|(i, r)| *i == 0 || r.u >= u_min)
+            .map(|(_, r)| r)
+            .collect();
+        assert!(
+            removed > 0 && kept.len() % LANES != 0,
+            "exercise a partial block"
+        );
+        assert_eq!(cs.rules(), kept);
+        assert!(padding_is_zero(&cs));
+        // Grow the ranges (refreshes W ⊙ 1/d), add rules into the partial block, match.
+        cs.observe(&[60.0; N_S]);
+        for _ in 0..6 {
+            cs.insert_rule([1.0; N_S], [0.5; N_S], 20.0, Command::STANDING);
+        }
+        assert!(padding_is_zero(&cs));
+        for j in 0..cs.len() {
+            let r = cs.rule(j);
+            let a = cs.cols.scaled_w(j);
+            assert_eq!(bits(&a), bits(&scale(&r.w, &cs.inv_d)), "row {j}");
+        }
+        let x = [2.0; N_S];
+        let want = reference_log_weights(&cs, &x);
+        cs.log_weights(&x);
+        assert_eq!(bits(&cs.scratch), bits(&want));
+        // Remove everything definite: only the indefinite rule is left, in lane 0.
+        for u in &mut cs.cols.u[1..] {
+            *u = 0.0;
+        }
+        cs.remove_below_min();
+        assert_eq!(cs.len(), 1);
+        assert!(padding_is_zero(&cs));
+        assert_eq!(cs.rule(0).id, 0);
     }
 
     #[test]
