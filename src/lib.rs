@@ -13,6 +13,7 @@ pub mod files;
 pub mod history;
 pub mod learning;
 pub mod outputs;
+pub mod overrides;
 pub mod plot;
 pub mod robot;
 pub mod ruleset;
