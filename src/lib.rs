@@ -14,6 +14,7 @@ pub mod history;
 pub mod learning;
 pub mod outputs;
 pub mod overrides;
+pub mod physics;
 pub mod plot;
 pub mod robot;
 pub mod ruleset;
