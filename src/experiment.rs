@@ -13,7 +13,7 @@ use crate::files::{self, FileError};
 use crate::learning::{learn, LearningParams, LearningRun, RunSummary};
 use crate::outputs::{self, OutputError};
 use crate::plot::{self, Trajectory};
-use crate::robot::{RobotSpec, EMBEDDED_URDF_LABEL};
+use crate::robot::RobotSpec;
 use crate::task::TaskParams;
 use crate::urdf::{self, UrdfError};
 
@@ -136,10 +136,7 @@ impl ExperimentFile {
 
     /// Load the robot this experiment names; returns it with a label for the outputs.
     pub fn robot(&self) -> Result<(RobotSpec, String), ExperimentError> {
-        match &self.urdf {
-            Some(p) => Ok((urdf::robot_from_file(p)?, p.display().to_string())),
-            None => Ok((RobotSpec::oct1b(), EMBEDDED_URDF_LABEL.into())),
-        }
+        Ok(urdf::robot_or_embedded(self.urdf.as_deref())?)
     }
 }
 

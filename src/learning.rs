@@ -123,7 +123,7 @@ fn median(v: &mut [f64]) -> f64 {
 /// Summarize a history.
 pub fn summarize(seed: u64, history: &[EpisodeRecord], final_rules: usize) -> RunSummary {
     let n = history.len();
-    let late_window = (n / 3).max(1).min(n.max(1));
+    let late_window = (n / 3).max(1);
     let late = &history[n.saturating_sub(late_window)..];
     let mut late_steps: Vec<f64> = late.iter().map(|e| e.steps as f64).collect();
     let late_median_steps = median(&mut late_steps);

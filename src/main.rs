@@ -10,7 +10,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use gaitlab::action::Command;
 use gaitlab::boat::{BoatModel, BoatParams, TurnConvention};
-use gaitlab::body::Pose;
+use gaitlab::body::{Body, Pose};
 use gaitlab::episode::Mode;
 use gaitlab::experiment::{self, ExperimentFile};
 use gaitlab::files;
@@ -120,10 +120,7 @@ macro_rules! say {
 }
 
 fn load_robot(path: &Option<PathBuf>) -> Result<RobotSpec> {
-    Ok(match path {
-        Some(p) => urdf::robot_from_file(p)?,
-        None => RobotSpec::oct1b(),
-    })
+    Ok(urdf::robot_or_embedded(path.as_deref())?.0)
 }
 
 /// Parse a command file: (line number, command) for each non-blank, non-comment line.
@@ -155,13 +152,11 @@ fn boat(commands: &Path, turn: TurnConvention, urdf: &Option<PathBuf>) -> Result
         turn,
         ..BoatParams::default()
     };
-    let min_margin = params.min_margin;
     let mut body = BoatModel::new(load_robot(urdf)?, params);
     let start = cmds[0].1;
-    body.place(start, Pose::default());
+    let first = body.reset(&start, Pose::default())?;
     let mut out = String::from("step,command,F,M,dv,dtheta,x,y,theta,stable\n");
-    let stable0 = stability::is_stable(body.margin(&start), min_margin);
-    out.push_str(&format!("0,{start},0,0,0,0,0,0,0,{}\n", stable0 as u8));
+    out.push_str(&format!("0,{start},0,0,0,0,0,0,0,{}\n", first.stable as u8));
     for (step, (_, c)) in cmds.iter().enumerate().skip(1) {
         let s = body.step(c);
         out.push_str(&format!(
@@ -252,12 +247,9 @@ fn learn_cmd(
 
 fn trial_cmd(rules: &Path, frozen: bool, seed: Option<u64>, out: &Option<PathBuf>) -> Result<()> {
     let file = RuleSetFile::load(rules)?;
-    let robot = if file.urdf == EMBEDDED_URDF_LABEL {
-        RobotSpec::oct1b()
-    } else {
-        urdf::robot_from_file(Path::new(&file.urdf))
-            .with_context(|| format!("{}: field `urdf`", rules.display()))?
-    };
+    let urdf_path = (file.urdf != EMBEDDED_URDF_LABEL).then(|| Path::new(&file.urdf));
+    let (robot, _) = urdf::robot_or_embedded(urdf_path)
+        .with_context(|| format!("{}: field `urdf`", rules.display()))?;
     let mode = if frozen { Mode::Frozen } else { Mode::Learning };
     let seed = seed.unwrap_or(file.seed);
     let t = trial::run_boat_trial(&file, &robot, mode, seed);

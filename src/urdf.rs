@@ -179,6 +179,15 @@ pub fn robot_from_str(xml: &str, source: &str) -> Result<RobotSpec, UrdfError> {
     robot_spec(&robot, source)
 }
 
+/// The robot a command runs on: the file at `path`, or the embedded
+/// `models/oct1b.urdf` when there is none; with the label outputs record for it.
+pub fn robot_or_embedded(path: Option<&Path>) -> Result<(RobotSpec, String), UrdfError> {
+    match path {
+        Some(p) => Ok((robot_from_file(p)?, p.display().to_string())),
+        None => Ok((RobotSpec::oct1b(), crate::robot::EMBEDDED_URDF_LABEL.into())),
+    }
+}
+
 /// Read, parse and convert a URDF file.
 pub fn robot_from_file(path: &Path) -> Result<RobotSpec, UrdfError> {
     let file = path.display().to_string();
