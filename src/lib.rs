@@ -5,6 +5,7 @@
 
 pub mod action;
 pub mod boat;
+pub mod calibration;
 pub mod body;
 pub mod classifier;
 pub mod crosscheck;
