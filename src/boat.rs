@@ -6,11 +6,13 @@
 //! force F and a moment M (eqs 19–20), and the body moves like a rowing boat (eqs 21–25).
 //! Δv is in centimetres and Δθ in degrees (DESIGN.md §4); the pose is in metres/radians.
 
-use rand::RngCore;
+use rand::{RngCore, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::action::{Command, Leg, LegAction, N_LEGS};
 use crate::body::{Body, Observation, Pose};
+use crate::noise::BoatNoise;
 use crate::robot::RobotSpec;
 use crate::stability::{is_stable, MarginTable};
 
@@ -64,6 +66,10 @@ pub struct BoatParams {
     /// Which support the stability test uses: `final` (default, the paper) or
     /// `transition` (the legs down both before and after the move).
     pub support: Support,
+    /// Per-step noise and per-episode randomization (`[boat.noise]`). Default: off, the
+    /// paper's deterministic boat (and then not written to outputs).
+    #[serde(skip_serializing_if = "BoatNoise::is_off")]
+    pub noise: BoatNoise,
 }
 
 impl Default for BoatParams {
@@ -76,6 +82,7 @@ impl Default for BoatParams {
             turn: TurnConvention::Physical,
             min_margin: 1e-6,
             support: Support::Final,
+            noise: BoatNoise::default(),
         }
     }
 }
@@ -97,7 +104,7 @@ impl BoatParams {
                 return Err(format!("boat.{name} must be finite, got {v}"));
             }
         }
-        Ok(())
+        self.noise.validate()
     }
 }
 
@@ -194,26 +201,72 @@ pub struct BoatStep {
 /// An unstable command is a fall: the body does not move and the legs return to the
 /// configuration they had (the robot is caught and reset to its last stable stance), so
 /// the next transition starts from a stable configuration as §4 assumes.
+///
+/// With [`BoatNoise`] on, every [`Body::reset`] (an episode's start) draws the episode's
+/// parameters and every stable step adds motion noise, from the boat's own stream.
 #[derive(Clone, Debug)]
 pub struct BoatModel {
+    /// The parameters as given.
+    base: BoatParams,
+    /// This episode's parameters (the base ones unless randomized).
     params: BoatParams,
+    noise_rng: ChaCha8Rng,
     margins: MarginTable,
     command: Command,
     pose: Pose,
 }
 
+/// The ChaCha8 stream of the boat's noise (learning uses stream 0 of the run's seed).
+pub const NOISE_STREAM: u64 = 1;
+
 impl BoatModel {
+    /// A boat whose noise stream (if noise is on) is seeded by `noise.seed` or else 0.
     pub fn new(robot: RobotSpec, params: BoatParams) -> Self {
+        Self::for_run(robot, params, 0)
+    }
+
+    /// A boat for the run `seed`: its noise stream is seeded by `noise.seed` or else by
+    /// the run's seed.
+    pub fn for_run(robot: RobotSpec, params: BoatParams, seed: u64) -> Self {
+        let mut noise_rng = ChaCha8Rng::seed_from_u64(params.noise.seed.unwrap_or(seed));
+        noise_rng.set_stream(NOISE_STREAM);
         BoatModel {
+            base: params.clone(),
             params,
+            noise_rng,
             margins: MarginTable::new(robot),
             command: Command::STANDING,
             pose: Pose::default(),
         }
     }
 
+    /// The parameters as given.
     pub fn params(&self) -> &BoatParams {
+        &self.base
+    }
+
+    /// This episode's parameters: the given ones, randomized at the last reset if the
+    /// noise settings say so.
+    pub fn episode_params(&self) -> &BoatParams {
         &self.params
+    }
+
+    /// Draw the next episode's parameters (a no-op without randomization).
+    fn randomize(&mut self) {
+        let noise = &self.base.noise;
+        if !noise.has_randomization() {
+            return;
+        }
+        let d = noise.draw_episode(&mut self.noise_rng);
+        let b = &self.base;
+        self.params = BoatParams {
+            p: b.p * d.p_factor,
+            q: b.q * d.q_factor,
+            c_v: b.c_v * d.c_v_factor,
+            c_theta: b.c_theta * d.c_theta_factor,
+            min_margin: d.min_margin.unwrap_or(b.min_margin),
+            ..b.clone()
+        };
     }
 
     /// The current configuration.
@@ -260,8 +313,21 @@ impl BoatModel {
                 margin,
             };
         }
-        let m = motion(&self.command, to, &self.params);
+        let mut m = motion(&self.command, to, &self.params);
+        let heading = self.pose.theta;
+        let mut lateral_m = 0.0;
+        if self.base.noise.has_step_noise() {
+            let n = self.base.noise.draw_step(&mut self.noise_rng);
+            m.dv_cm += n.dv_cm;
+            m.dtheta_deg += n.dtheta_deg;
+            lateral_m = n.lateral_cm / 100.0;
+        }
         self.pose = advance(self.pose, &m);
+        if lateral_m != 0.0 {
+            // Sideways, perpendicular to the old heading (as eqs 23–24 use θ(t)).
+            self.pose.x -= lateral_m * heading.sin();
+            self.pose.y += lateral_m * heading.cos();
+        }
         self.command = *to;
         BoatStep {
             motion: m,
@@ -310,6 +376,7 @@ impl Body for BoatModel {
     type Error = std::convert::Infallible;
 
     fn reset(&mut self, command: &Command, pose: Pose) -> Result<Observation, Self::Error> {
+        self.randomize();
         self.place(*command, pose);
         let margin = self.margins.margin(command);
         Ok(self.observe(is_stable(margin, self.params.min_margin), margin))
@@ -526,5 +593,103 @@ mod tests {
         assert!(s.stable);
         assert!((s.pose.x - 0.08).abs() < 1e-15);
         assert_eq!(b.command().to_string(), "22222222");
+    }
+
+    fn noisy(noise: BoatNoise) -> BoatModel {
+        BoatModel::for_run(
+            RobotSpec::oct1b(),
+            BoatParams {
+                noise,
+                ..BoatParams::default()
+            },
+            5,
+        )
+    }
+
+    #[test]
+    fn step_noise_moves_the_pose_reproducibly_but_never_on_a_fall() {
+        let noise = BoatNoise {
+            dv_sd_cm: 1.0,
+            dtheta_sd_deg: 2.0,
+            lateral_sd_cm: 0.5,
+            ..BoatNoise::default()
+        };
+        let run = |b: &mut BoatModel| {
+            b.reset(&Command::STANDING, Pose::default()).unwrap();
+            let a = b.step(&"22222222".parse().unwrap()).pose;
+            let fall = b.step(&"11113333".parse().unwrap());
+            assert!(!fall.stable);
+            assert_eq!(fall.pose, a, "a fall does not move, noise or not");
+            (a, b.step(&"11111111".parse().unwrap()).pose)
+        };
+        let (a, c) = run(&mut noisy(noise.clone()));
+        assert_ne!(a.x, 0.08, "noise on Δv");
+        assert!(
+            (a.x - 0.08).abs() < 0.05 && a.y != 0.0 && a.theta != 0.0,
+            "{a:?}"
+        );
+        // 22222222 → 11111111 makes no force: only the noise moves the body.
+        assert!(c != a, "noise on a still step too");
+        assert_eq!(
+            run(&mut noisy(noise.clone())),
+            (a, c),
+            "same seed, same draws"
+        );
+        let other = BoatNoise {
+            seed: Some(9),
+            ..noise
+        };
+        assert_ne!(run(&mut noisy(other)).0, a, "the noise seed matters");
+    }
+
+    #[test]
+    fn randomization_draws_new_parameters_each_episode() {
+        let mut b = noisy(BoatNoise {
+            p_spread: 0.3,
+            c_v_spread: 0.2,
+            min_margin_range: Some([0.0, 0.05]),
+            ..BoatNoise::default()
+        });
+        let mut seen = Vec::new();
+        for _ in 0..20 {
+            b.reset(&Command::STANDING, Pose::default()).unwrap();
+            let e = b.episode_params().clone();
+            assert!((1.4..=2.6).contains(&e.p), "{}", e.p);
+            assert!((0.4..=0.6).contains(&e.c_v), "{}", e.c_v);
+            assert_eq!((e.q, e.c_theta), (1.0, 0.87), "not randomized");
+            assert!((0.0..=0.05).contains(&e.min_margin));
+            seen.push(e.p);
+        }
+        seen.sort_by(f64::total_cmp);
+        seen.dedup();
+        assert_eq!(seen.len(), 20, "a new draw every episode");
+        assert_eq!(
+            b.params(),
+            &BoatParams {
+                noise: b.params().noise.clone(),
+                ..BoatParams::default()
+            }
+        );
+        // The episode's parameters are the ones the step uses: Example 1 moves c_v × 8p.
+        let e = b.episode_params().clone();
+        b.place(Command::STANDING, Pose::default());
+        let s = b.step(&"22222222".parse().unwrap());
+        assert!((s.motion.dv_cm - e.c_v * 8.0 * e.p).abs() < 1e-12);
+    }
+
+    #[test]
+    fn noise_off_is_not_written_and_on_is() {
+        let off = toml::to_string(&BoatParams::default()).unwrap();
+        assert!(!off.contains("noise"), "{off}");
+        let on = BoatParams {
+            noise: BoatNoise {
+                dv_sd_cm: 0.5,
+                ..BoatNoise::default()
+            },
+            ..BoatParams::default()
+        };
+        let text = toml::to_string(&on).unwrap();
+        let back: BoatParams = toml::from_str(&text).unwrap();
+        assert_eq!(back, on, "{text}");
     }
 }

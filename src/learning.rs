@@ -57,7 +57,7 @@ pub fn learn(
 ) -> LearningRun {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut system = ClassifierSystem::new(params.classifier.clone());
-    let mut body = BoatModel::new(robot.clone(), params.boat.clone());
+    let mut body = BoatModel::for_run(robot.clone(), params.boat.clone(), seed);
     let mut history = Vec::with_capacity(episodes);
     let mut steps = Vec::new();
     for e in 1..=episodes {

@@ -5,8 +5,8 @@
 
 pub mod action;
 pub mod boat;
-pub mod calibration;
 pub mod body;
+pub mod calibration;
 pub mod classifier;
 pub mod crosscheck;
 pub mod deploy;
@@ -17,6 +17,7 @@ pub mod files;
 pub mod hardware;
 pub mod history;
 pub mod learning;
+pub mod noise;
 pub mod outputs;
 pub mod overrides;
 pub mod physics;
