@@ -17,14 +17,21 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use std::path::Path;
+
 use crate::action::{Command, Leg, LegAction, N_LEGS};
+use crate::boat::{
+    motion, side_force, transition_supports, BoatParams, SideCounts, TurnConvention,
+};
+use crate::boat_params::{BoatParamsError, BoatParamsFile, CalibrationRecord};
 use crate::body::{Body, Pose};
-use crate::boat::{motion, side_force, transition_supports, BoatParams, SideCounts, TurnConvention};
 use crate::experiment::parallel_map;
+use crate::outputs::{self, OutputError};
 use crate::physics::PhysicsError;
+use crate::plot::{self, PlotError, PredictionPanel};
 use crate::robot::RobotSpec;
 use crate::stability::MarginTable;
-use crate::vetting::PhysicsTarget;
+use crate::vetting::{sha256_hex, Hashed, PhysicsTarget};
 
 /// One designed leg transition: the robot settles in `from`, then executes `to`.
 #[derive(Clone, Debug, PartialEq)]
@@ -489,14 +496,7 @@ pub fn calibrate(measurements: &[Measurement], base: &BoatParams) -> Calibration
     let samples: Vec<Sample> = measurements
         .iter()
         .filter(|m| !m.fell)
-        .map(|m| {
-            Sample::of(
-                &m.transition.from,
-                &m.transition.to,
-                m.dv_cm,
-                m.dtheta_deg,
-            )
-        })
+        .map(|m| Sample::of(&m.transition.from, &m.transition.to, m.dv_cm, m.dtheta_deg))
         .collect();
     let fit = fit(&samples, base.q, base.turn);
     let params = BoatParams {
@@ -554,7 +554,10 @@ pub fn calibrate(measurements: &[Measurement], base: &BoatParams) -> Calibration
             groups.push(group(&format!("boat predicts {k}"), &g));
         }
     }
-    for (name, air) in [("no leg in the air", false), ("legs lift, land or swing", true)] {
+    for (name, air) in [
+        ("no leg in the air", false),
+        ("legs lift, land or swing", true),
+    ] {
         let g: Vec<&TransitionRow> = fitted
             .iter()
             .copied()
@@ -574,7 +577,10 @@ pub fn calibrate(measurements: &[Measurement], base: &BoatParams) -> Calibration
         explained_dtheta: explained(&|r| (r.error_dtheta_deg, r.measured_dtheta_deg)),
         rms_error_dv_cm: rms(fitted.iter().map(|r| r.error_dv_cm)),
         rms_error_dtheta_deg: rms(fitted.iter().map(|r| r.error_dtheta_deg)),
-        max_error_dv_cm: fitted.iter().map(|r| r.error_dv_cm.abs()).fold(0.0, f64::max),
+        max_error_dv_cm: fitted
+            .iter()
+            .map(|r| r.error_dv_cm.abs())
+            .fold(0.0, f64::max),
         max_error_dtheta_deg: fitted
             .iter()
             .map(|r| r.error_dtheta_deg.abs())
@@ -587,6 +593,137 @@ pub fn calibrate(measurements: &[Measurement], base: &BoatParams) -> Calibration
         fit,
         residuals,
         rows,
+    }
+}
+
+/// Why a calibration could not be run or written.
+#[derive(Debug, thiserror::Error)]
+pub enum CalibrationError {
+    #[error(transparent)]
+    Physics(#[from] PhysicsError),
+    #[error(transparent)]
+    Params(#[from] BoatParamsError),
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+}
+
+/// Design, measure on `target` and fit, from the `base` parameters (see [`calibrate`]);
+/// returns the calibration with the record of what was measured.
+pub fn run(
+    robot: &RobotSpec,
+    target: &PhysicsTarget,
+    base: &BoatParams,
+    settings: &DesignSettings,
+    on_done: &(dyn Fn() + Sync),
+) -> Result<(Calibration, CalibrationRecord), CalibrationError> {
+    settings
+        .validate()
+        .map_err(|message| PhysicsError::Params { message })?;
+    let physics = target.model()?.params().clone();
+    let transitions = design(robot, settings);
+    let measured = measure(target, &transitions, on_done)?;
+    let c = calibrate(&measured, base);
+    let record = CalibrationRecord {
+        gaitlab_version: env!("CARGO_PKG_VERSION").into(),
+        urdf: Hashed {
+            source: target.urdf_label.into(),
+            sha256: sha256_hex(target.urdf_xml.as_bytes()),
+        },
+        overrides: target.overrides.clone(),
+        physics_sha256: sha256_hex(
+            serde_json::to_string(&physics)
+                .expect("physics parameters serialize")
+                .as_bytes(),
+        ),
+        design: settings.clone(),
+        fit: c.fit,
+        residuals: c.residuals.clone(),
+    };
+    Ok((c, record))
+}
+
+/// Write the parameter file at `path`, and beside it `calibration.csv` (one row per
+/// transition) and `calibration.svg` (predicted against measured Δv and Δθ).
+pub fn write(
+    path: &Path,
+    c: &Calibration,
+    record: CalibrationRecord,
+) -> Result<(), CalibrationError> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    BoatParamsFile::from_calibration(c, record).write(path)?;
+    outputs::write_csv(&dir.join("calibration.csv"), &c.rows)?;
+    let fitted: Vec<&TransitionRow> = c.rows.iter().filter(|r| !r.fell).collect();
+    let dv: Vec<(f64, f64)> = fitted
+        .iter()
+        .map(|r| (r.predicted_dv_cm, r.measured_dv_cm))
+        .collect();
+    let dt: Vec<(f64, f64)> = fitted
+        .iter()
+        .map(|r| (r.predicted_dtheta_deg, r.measured_dtheta_deg))
+        .collect();
+    plot::prediction_scatter(
+        &dir.join("calibration.svg"),
+        &format!(
+            "Boat fitted to physics: p = {:.3}, q = {}, c_v = {:.3}, c_θ = {:.3}",
+            c.params.p, c.params.q, c.params.c_v, c.params.c_theta
+        ),
+        &[
+            PredictionPanel {
+                title: "forward displacement Δv",
+                unit: "cm",
+                points: &dv,
+            },
+            PredictionPanel {
+                title: "rotation Δθ",
+                unit: "°",
+                points: &dt,
+            },
+        ],
+    )?;
+    Ok(())
+}
+
+impl Calibration {
+    /// The fit and its residuals as Markdown.
+    pub fn markdown(&self) -> String {
+        let r = &self.residuals;
+        let mut s = format!(
+            "Fitted boat parameters (q = {} held: the scale gauge): p = {:.4} (p/q = {:.4}), c_v = {:.4} cm, c_θ = {:.4}°\n\n\
+             {} transitions measured, {} fitted ({} fell). The fit explains {:.1} % of Δv and {:.1} % of Δθ; \
+             RMS error {:.2} cm and {:.2}° (largest {:.2} cm, {:.2}°); sideways motion the boat cannot make: RMS {:.2} cm.\n\n\
+             | group | transitions | RMS error Δv [cm] | mean \\|Δv\\| [cm] | RMS error Δθ [°] | mean \\|Δθ\\| [°] | RMS sideways [cm] |\n\
+             |---|---:|---:|---:|---:|---:|---:|\n",
+            self.params.q,
+            self.params.p,
+            r.ratio_p_over_q,
+            self.params.c_v,
+            self.params.c_theta,
+            r.transitions_designed,
+            r.transitions_fitted,
+            r.transitions_fell,
+            100.0 * r.explained_dv,
+            100.0 * r.explained_dtheta,
+            r.rms_error_dv_cm,
+            r.rms_error_dtheta_deg,
+            r.max_error_dv_cm,
+            r.max_error_dtheta_deg,
+            r.rms_lateral_cm,
+        );
+        for g in &r.groups {
+            s.push_str(&format!(
+                "| {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} |\n",
+                g.group,
+                g.transitions,
+                g.rms_error_dv_cm,
+                g.mean_abs_dv_cm,
+                g.rms_error_dtheta_deg,
+                g.mean_abs_dtheta_deg,
+                g.rms_lateral_cm
+            ));
+        }
+        s
     }
 }
 

@@ -2,8 +2,10 @@
 //! learning runs differing only in their seed, run in parallel, each writing its own
 //! outputs; then each learned rule set vetted on the physics model (the transfer table:
 //! the paper's "of 10 simulation data seven are successful in running the real robot");
-//! optionally the vetting repeated over a sweep of one model parameter; one summary
-//! table (CSV and Markdown) across seeds.
+//! optionally the vetting repeated over a sweep of one model parameter and over a family
+//! of perturbed robots; one summary table (CSV and Markdown) across seeds. With `[[arm]]`
+//! tables the whole protocol runs once per arm (each its own boat model: the paper's,
+//! calibrated on physics, calibrated with noise, ...) and a comparison table sums them up.
 
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -11,7 +13,10 @@ use std::sync::Mutex;
 use serde::{Deserialize, Serialize};
 
 use crate::boat::BoatParams;
+use crate::boat_params::{self, BoatParamsError};
+use crate::calibration::{CalibrationError, DesignSettings};
 use crate::classifier::ClassifierParams;
+use crate::family::Family;
 use crate::files::{self, FileError};
 use crate::learning::{learn, LearningParams, LearningRun, RunSummary};
 use crate::outputs::{self, OutputError};
@@ -56,6 +61,39 @@ pub struct ExperimentFile {
     pub set: Overrides,
     /// Vet again for every value of one parameter. Default: no sweep.
     pub sweep: Option<Sweep>,
+    /// Vet each rule set on a family of perturbed robots too. Default: none.
+    pub family: Option<Family>,
+    /// How arms with `calibrate = true` calibrate the boat on the nominal physics robot
+    /// (as `gaitlab calibrate`). Default: 240 transitions, seed 1, 2 cm margin.
+    pub calibration: DesignSettings,
+    /// Arms of a comparison: each runs every seed with its own boat model and is vetted
+    /// the same way. Default: none (one arm, the `[boat]` table).
+    #[serde(rename = "arm")]
+    pub arms: Vec<Arm>,
+}
+
+/// One arm of a comparison (`[[arm]]`): a boat model to learn on.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Arm {
+    /// Name, used in the table and as the output subdirectory.
+    pub name: String,
+    /// The arm's boat parameters, as the `[boat]` table (unset fields take the paper's
+    /// values). Default: the experiment's `[boat]`.
+    #[serde(default)]
+    pub boat: Option<BoatParams>,
+    /// A boat parameter file (relative to the experiment file) instead of `boat`.
+    #[serde(default)]
+    pub boat_params: Option<PathBuf>,
+    /// Replace p, c_v and c_θ of the arm's boat by a calibration on the nominal physics
+    /// robot, run before learning (`[calibration]`). Default false.
+    #[serde(default)]
+    pub calibrate: bool,
+    /// With `calibrate`: set the per-step noise (`dv_sd_cm`, `dtheta_sd_deg`,
+    /// `lateral_sd_cm`) to the calibration's RMS residuals, the model error measured, so
+    /// that the boat is no more certain than it is right. Default false.
+    #[serde(default)]
+    pub noise_from_residuals: bool,
 }
 
 /// A sweep of one `--set` parameter: the learned rule sets are vetted once per value.
@@ -83,6 +121,9 @@ impl Default for ExperimentFile {
             vet: VetSettings::default(),
             set: Overrides::default(),
             sweep: None,
+            family: None,
+            calibration: DesignSettings::default(),
+            arms: Vec::new(),
         }
     }
 }
@@ -104,6 +145,10 @@ pub enum ExperimentError {
     Physics(#[from] PhysicsError),
     #[error(transparent)]
     Override(#[from] OverrideError),
+    #[error(transparent)]
+    Calibration(#[from] CalibrationError),
+    #[error(transparent)]
+    BoatParams(#[from] BoatParamsError),
 }
 
 impl ExperimentFile {
@@ -113,6 +158,18 @@ impl ExperimentFile {
             path: path.to_path_buf(),
             message: e.to_string().trim_end().to_string(),
         })?;
+        // `load` reads an arm's `boat_params` into its `boat`; a file giving both is
+        // ambiguous.
+        if let Some(i) = file
+            .arms
+            .iter()
+            .position(|a| a.boat.is_some() && a.boat_params.is_some())
+        {
+            return Err(ExperimentError::Invalid {
+                path: path.to_path_buf(),
+                message: format!("arm[{i}]: give `boat` or `boat_params`, not both"),
+            });
+        }
         file.validate()
             .map_err(|message| ExperimentError::Invalid {
                 path: path.to_path_buf(),
@@ -125,10 +182,27 @@ impl ExperimentFile {
     pub fn load(path: &Path) -> Result<Self, ExperimentError> {
         let text = files::read_to_string(path)?;
         let mut file = Self::from_toml(&text, path)?;
+        let base = path.parent().unwrap_or(Path::new("."));
         if let Some(u) = &file.urdf {
             if u.is_relative() {
-                let base = path.parent().unwrap_or(Path::new("."));
                 file.urdf = Some(base.join(u));
+            }
+        }
+        for (i, arm) in file.arms.iter_mut().enumerate() {
+            if let Some(b) = &arm.boat_params {
+                let b = if b.is_relative() {
+                    base.join(b)
+                } else {
+                    b.clone()
+                };
+                // Read now, so that a bad file fails before any learning.
+                let params =
+                    boat_params::load_params(&b).map_err(|e| ExperimentError::Invalid {
+                        path: path.to_path_buf(),
+                        message: format!("arm[{i}].boat_params: {e}"),
+                    })?;
+                arm.boat = Some(params);
+                arm.boat_params = Some(b);
             }
         }
         Ok(file)
@@ -170,6 +244,37 @@ impl ExperimentFile {
             for v in &sw.values {
                 o.set(&sw.parameter, *v)
                     .map_err(|e| format!("sweep.values: {e}"))?;
+            }
+        }
+        if let Some(f) = &self.family {
+            f.validate()?;
+        }
+        self.calibration.validate()?;
+        let mut names: Vec<&str> = Vec::new();
+        for (i, arm) in self.arms.iter().enumerate() {
+            let at = format!("arm[{i}]");
+            let ok_name = !arm.name.is_empty()
+                && arm
+                    .name
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || "-_.+".contains(c));
+            if !ok_name {
+                return Err(format!(
+                    "{at}.name must be non-empty letters, digits, '-', '_', '.', '+' (it names a directory), got {:?}",
+                    arm.name
+                ));
+            }
+            if names.contains(&arm.name.as_str()) {
+                return Err(format!("{at}.name: {:?} is used twice", arm.name));
+            }
+            names.push(&arm.name);
+            if let Some(b) = &arm.boat {
+                b.validate().map_err(|e| format!("{at}.{e}"))?;
+            }
+            if arm.noise_from_residuals && !arm.calibrate {
+                return Err(format!(
+                    "{at}.noise_from_residuals needs calibrate = true (the residuals come from the calibration)"
+                ));
             }
         }
         Ok(())
@@ -243,6 +348,9 @@ struct SummaryRow {
     physics_distance_walked_m: Option<f64>,
     physics_contact_agreement: Option<f64>,
     transferred: Option<bool>,
+    /// Robots of the perturbed family this rule set transferred to, and their number.
+    family_transferred: Option<usize>,
+    family_robots: Option<usize>,
 }
 
 /// The result of the protocol: one summary per seed, in seed order of the file.
@@ -255,6 +363,41 @@ pub struct ExperimentResult {
     pub transfers: Vec<Transfer>,
     /// The sweep, one row per value (empty without one).
     pub sweep: Vec<SweepRow>,
+    /// The vetting on each robot of the perturbed family (empty without one).
+    pub family: Vec<FamilyVet>,
+}
+
+/// The vetting of every rule set on one robot of the perturbed family.
+#[derive(Clone, Debug)]
+pub struct FamilyVet {
+    /// 1-based.
+    pub robot: usize,
+    pub overrides: Overrides,
+    /// In seed order.
+    pub transfers: Vec<Transfer>,
+}
+
+/// A row of `family.csv`: one rule set on one perturbed robot.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FamilyRow {
+    pub robot: usize,
+    /// The robot's `--set` values, `name=value` separated by spaces.
+    pub parameters: String,
+    pub seed: u64,
+    pub transferred: bool,
+    pub reached_goal: bool,
+    pub steps: usize,
+    pub falls: usize,
+    pub heading_drift_deg: f64,
+}
+
+/// `name=value` pairs of the overrides set, in `KNOWN` order.
+pub fn overrides_label(o: &Overrides) -> String {
+    overrides::KNOWN
+        .iter()
+        .filter_map(|(n, _)| o.get(n).map(|v| format!("{n}={v}")))
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 /// Apply `f` to every item on up to `available_parallelism` threads; results keep the
@@ -305,9 +448,11 @@ pub fn learn_all(
 /// Progress callbacks of [`run`]: after every episode of every learning run, and after
 /// every command of every vetting trial.
 pub struct Progress<'a> {
+    /// Called when an arm of a comparison starts: (arm name, episodes it will learn).
+    pub on_arm: &'a (dyn Fn(&str, u64) + Sync),
     pub on_episode: &'a (dyn Fn() + Sync),
     /// Called once with the vetting's command budget (seeds × trials × max_steps, times
-    /// the sweep's values + 1) before vetting starts.
+    /// 1 + the sweep's values + the family's robots) before vetting starts.
     pub on_vet_start: &'a (dyn Fn(u64) + Sync),
     pub on_command: &'a (dyn Fn() + Sync),
 }
@@ -392,9 +537,12 @@ pub fn run(
 
     let mut transfers = Vec::new();
     let mut sweep = Vec::new();
+    let mut family = Vec::new();
     if exp.vet.enabled {
         let per_pass = (exp.seeds.len() * exp.vet.trials * exp.task.max_steps) as u64;
-        let passes = 1 + exp.sweep.as_ref().map_or(0, |s| s.values.len()) as u64;
+        let passes = 1
+            + exp.sweep.as_ref().map_or(0, |s| s.values.len()) as u64
+            + exp.family.as_ref().map_or(0, |f| f.robots) as u64;
         (progress.on_vet_start)(per_pass * passes);
         let target = PhysicsTarget {
             urdf_xml: &urdf_xml,
@@ -439,6 +587,31 @@ pub fn run(
                 sweep.push(sweep_row(&sw.parameter, value, &vetted));
             }
         }
+        if let Some(fam) = &exp.family {
+            family = vet_family(exp, fam, &rule_sets, &target, progress.on_command)?;
+            let mut rows = Vec::new();
+            for f in &family {
+                let dir = out.join("family").join(format!("robot-{}", f.robot));
+                for v in &f.transfers {
+                    files::write_atomic(
+                        &dir.join(format!("seed-{}.vetting.json", v.seed)),
+                        v.report.to_json().as_bytes(),
+                    )?;
+                    let first = v.first();
+                    rows.push(FamilyRow {
+                        robot: f.robot,
+                        parameters: overrides_label(&f.overrides),
+                        seed: v.seed,
+                        transferred: v.transferred(),
+                        reached_goal: first.is_some_and(|t| t.reached_goal),
+                        steps: first.map_or(0, |t| t.steps),
+                        falls: first.map_or(0, |t| t.falls),
+                        heading_drift_deg: first.map_or(f64::NAN, |t| t.heading_drift_deg),
+                    });
+                }
+            }
+            outputs::write_csv(&out.join("family.csv"), &rows)?;
+        }
     }
     let result = ExperimentResult {
         name: exp.name.clone(),
@@ -446,6 +619,7 @@ pub fn run(
         runs: summaries,
         transfers,
         sweep,
+        family,
     };
     outputs::write_csv(&out.join("summary.csv"), &result.rows())?;
     files::write_atomic(&out.join("summary.md"), result.markdown().as_bytes())?;
@@ -484,6 +658,53 @@ pub fn run(
         }
     }
     Ok(result)
+}
+
+/// Vet every rule set on every robot of the family: one flat parallel list of (robot,
+/// rule set) pairs, so both cores stay busy to the end.
+fn vet_family(
+    exp: &ExperimentFile,
+    fam: &Family,
+    rules: &[(RuleSetFile, String)],
+    target: &PhysicsTarget,
+    on_command: &(dyn Fn() + Sync),
+) -> Result<Vec<FamilyVet>, PhysicsError> {
+    let members = fam.members(&exp.set);
+    let pairs: Vec<(usize, usize)> = (0..members.len())
+        .flat_map(|j| (0..rules.len()).map(move |i| (j, i)))
+        .collect();
+    let mut vetted = parallel_map(&pairs, &|&(j, i): &(usize, usize)| {
+        let (file, text) = &rules[i];
+        vetting::vet(
+            file,
+            text.as_bytes(),
+            &format!("seed-{}/rules.json", file.seed),
+            &PhysicsTarget {
+                overrides: &members[j],
+                ..*target
+            },
+            &exp.vet,
+            on_command,
+        )
+    })
+    .into_iter();
+    let mut out = Vec::new();
+    for (j, o) in members.iter().enumerate() {
+        let mut transfers = Vec::new();
+        for (file, _) in rules {
+            let v = vetted.next().expect("one vetting per pair")?;
+            transfers.push(Transfer {
+                seed: file.seed,
+                report: v.report,
+            });
+        }
+        out.push(FamilyVet {
+            robot: j + 1,
+            overrides: o.clone(),
+            transfers,
+        });
+    }
+    Ok(out)
 }
 
 fn sweep_row(parameter: &str, value: f64, vetted: &[Transfer]) -> SweepRow {
@@ -529,6 +750,44 @@ impl ExperimentResult {
         self.transfers.iter().find(|t| t.seed == seed)
     }
 
+    /// Robots of the family the rule set of `seed` transferred to.
+    fn family_transfers_of(&self, seed: u64) -> usize {
+        self.family
+            .iter()
+            .filter(|f| {
+                f.transfers
+                    .iter()
+                    .any(|t| t.seed == seed && t.transferred())
+            })
+            .count()
+    }
+
+    /// Every vetting on the family: (transferred, reached the goal, vetted).
+    pub fn family_counts(&self) -> (usize, usize, usize) {
+        let all = self.family.iter().flat_map(|f| &f.transfers);
+        let (mut t, mut r, mut n) = (0, 0, 0);
+        for v in all {
+            n += 1;
+            t += v.transferred() as usize;
+            r += v.first().is_some_and(|f| f.reached_goal) as usize;
+        }
+        (t, r, n)
+    }
+
+    /// Reports of the first trial on the nominal robot.
+    pub fn nominal_trials(&self) -> Vec<&TrialReport> {
+        self.transfers.iter().filter_map(|t| t.first()).collect()
+    }
+
+    /// Reports of the first trial on every robot of the family.
+    pub fn family_trials(&self) -> Vec<&TrialReport> {
+        self.family
+            .iter()
+            .flat_map(|f| &f.transfers)
+            .filter_map(|t| t.first())
+            .collect()
+    }
+
     fn rows(&self) -> Vec<SummaryRow> {
         self.runs
             .iter()
@@ -553,6 +812,9 @@ impl ExperimentResult {
                     physics_distance_walked_m: first.map(|f| f.distance_walked_m),
                     physics_contact_agreement: first.map(|f| f.contacts.agreement),
                     transferred: t.map(|t| t.transferred()),
+                    family_transferred: (!self.family.is_empty())
+                        .then(|| self.family_transfers_of(r.seed)),
+                    family_robots: (!self.family.is_empty()).then_some(self.family.len()),
                 }
             })
             .collect()
@@ -576,12 +838,19 @@ impl ExperimentResult {
         s.push_str(&format!(
             "| seed | goals | goals in last {w} | first goal | steps stabilized at | median steps (last {w}) | final rules |"
         ));
+        let fam = !self.family.is_empty();
         if vetted {
             s.push_str(" physics: goal | steps | falls (tipped) | heading drift | transfers |");
+        }
+        if fam {
+            s.push_str(" perturbed robots transferred to |");
         }
         s.push_str("\n|---:|---:|---:|---:|---:|---:|---:|");
         if vetted {
             s.push_str(":---:|---:|---:|---:|:---:|");
+        }
+        if fam {
+            s.push_str("---:|");
         }
         s.push('\n');
         for r in &self.runs {
@@ -609,6 +878,13 @@ impl ExperimentResult {
                     None => s.push_str(" - | - | - | - | - |"),
                 }
             }
+            if fam {
+                s.push_str(&format!(
+                    " {} of {} |",
+                    self.family_transfers_of(r.seed),
+                    self.family.len()
+                ));
+            }
             s.push('\n');
         }
         s.push_str(&format!(
@@ -630,6 +906,25 @@ impl ExperimentResult {
                 reached,
                 self.transfers.len()
             ));
+        }
+        if fam {
+            let (t, r, n) = self.family_counts();
+            s.push_str(&format!(
+                "\n## Perturbed family\n\n**{t} of {n}** (rule set, robot) pairs transfer; falls allowed, {r} of {n} reach the goal.\n\n| robot | parameters | transfer | reached goal |\n|---:|---|---:|---:|\n"
+            ));
+            for f in &self.family {
+                let k = f.transfers.len();
+                s.push_str(&format!(
+                    "| {} | {} | {} of {k} | {} of {k} |\n",
+                    f.robot,
+                    overrides_label(&f.overrides),
+                    f.transfers.iter().filter(|t| t.transferred()).count(),
+                    f.transfers
+                        .iter()
+                        .filter(|t| t.first().is_some_and(|x| x.reached_goal))
+                        .count(),
+                ));
+            }
         }
         if let Some(first) = self.sweep.first() {
             s.push_str(&format!(

@@ -5,14 +5,17 @@
 
 pub mod action;
 pub mod boat;
+pub mod boat_params;
 pub mod body;
 pub mod calibration;
 pub mod classifier;
+pub mod comparison;
 pub mod crosscheck;
 pub mod deploy;
 pub mod dynamixel;
 pub mod episode;
 pub mod experiment;
+pub mod family;
 pub mod files;
 pub mod hardware;
 pub mod history;

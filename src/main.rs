@@ -10,7 +10,10 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use gaitlab::action::Command;
 use gaitlab::boat::{BoatModel, BoatParams, TurnConvention};
+use gaitlab::boat_params;
 use gaitlab::body::{Body, Pose};
+use gaitlab::calibration;
+use gaitlab::comparison;
 use gaitlab::crosscheck;
 use gaitlab::episode::Mode;
 use gaitlab::experiment::{self, ExperimentFile};
@@ -123,6 +126,10 @@ enum Cmd {
         /// Experiment file (TOML) with the parameters [default: the paper's values].
         #[arg(long, value_name = "FILE")]
         experiment: Option<PathBuf>,
+        /// Boat parameter file (`[boat]` table, e.g. written by `gaitlab calibrate`);
+        /// replaces the experiment's `[boat]` table.
+        #[arg(long = "boat-params", value_name = "FILE")]
+        boat_params: Option<PathBuf>,
     },
     /// Run a learned rule set on the boat model for one episode (the paper's trial motion,
     /// on the model it learned on): prints the outcome, writes the step log and plots.
@@ -263,6 +270,49 @@ enum Cmd {
         /// NAME=VALUE, repeatable; replaces the same name in the file's [set] table.
         #[arg(long = "set", value_name = "NAME=VALUE", long_help = set_help())]
         set: Vec<String>,
+        /// Boat parameter file (`[boat]` table, e.g. written by `gaitlab calibrate`);
+        /// replaces the experiment's `[boat]` table (arms that name their own keep them).
+        #[arg(long = "boat-params", value_name = "FILE")]
+        boat_params: Option<PathBuf>,
+        /// Hide the progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Fit the boat model's p, c_v and c_θ (q held: the scale gauge) to the physics model
+    /// by least squares, from a designed set of leg transitions (the paper's Examples 1-4
+    /// and every regime of eq 18), each executed from a settled stance. Writes the
+    /// parameter file (for `--boat-params`) with the residuals and every transition,
+    /// calibration.csv and calibration.svg (predicted vs measured) beside it, and prints
+    /// where the boat's linear form fits and where it fails.
+    Calibrate {
+        /// Robot description to measure [default: the embedded OCT1-b].
+        #[arg(long, value_name = "FILE")]
+        urdf: Option<PathBuf>,
+        /// Override a model parameter of the physics robot, NAME=VALUE, repeatable.
+        #[arg(long = "set", value_name = "NAME=VALUE", long_help = set_help())]
+        set: Vec<String>,
+        /// TOML file of physics parameters (any subset of the `[physics]` table of an
+        /// experiment file) [default: built-in].
+        #[arg(long, value_name = "FILE")]
+        physics: Option<PathBuf>,
+        /// Boat parameter file to start from: its q (the gauge), turn convention,
+        /// min_margin, support and noise are kept [default: the paper's].
+        #[arg(long = "boat-params", value_name = "FILE")]
+        boat_params: Option<PathBuf>,
+        /// Number of transitions to measure, the paper's Examples included (at least 8).
+        #[arg(long, default_value_t = 240, value_name = "N")]
+        transitions: usize,
+        /// Seed of the transition design.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Smallest stability margin (m) of every stance and move support designed, so
+        /// that no move falls.
+        #[arg(long = "min-margin", default_value_t = 0.02, value_name = "METRES")]
+        min_margin: f64,
+        /// The parameter file to write [default: results/calibration/boat-params.toml];
+        /// calibration.csv and calibration.svg go beside it.
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
         /// Hide the progress bar.
         #[arg(long)]
         quiet: bool,
@@ -460,6 +510,58 @@ fn physics_stability_cmd(a: &CrossCheckArgs) -> Result<()> {
     Ok(())
 }
 
+struct CalibrateArgs<'a> {
+    urdf: &'a Option<PathBuf>,
+    set: &'a [String],
+    physics: &'a Option<PathBuf>,
+    boat_params: &'a Option<PathBuf>,
+    settings: calibration::DesignSettings,
+    out: &'a Option<PathBuf>,
+    quiet: bool,
+}
+
+fn calibrate_cmd(a: &CalibrateArgs) -> Result<()> {
+    a.settings.validate().map_err(|e| {
+        anyhow::anyhow!(
+            "--{}",
+            e.trim_start_matches("calibration.").replace('_', "-")
+        )
+    })?;
+    let overrides = Overrides::parse(a.set)?;
+    let physics = load_physics(a.physics)?;
+    let base = match a.boat_params {
+        Some(p) => boat_params::load_params(p)?,
+        None => BoatParams::default(),
+    };
+    let (xml, label) = urdf::urdf_text_or_embedded(a.urdf.as_deref())?;
+    // The design's stability filter uses the robot being measured, overrides included.
+    let (robot, _) = PhysicsModel::with_overrides(&xml, &label, &overrides, physics.clone())?;
+    let target = PhysicsTarget {
+        urdf_xml: &xml,
+        urdf_label: &label,
+        overrides: &overrides,
+        physics: &physics,
+    };
+    let out = a.out.clone().unwrap_or_else(|| {
+        Path::new("results")
+            .join("calibration")
+            .join("boat-params.toml")
+    });
+    let pb = progress(a.settings.transitions as u64, a.quiet, "transitions");
+    pb.set_message("calibrating the boat on physics");
+    let started = std::time::Instant::now();
+    let (c, record) = calibration::run(&robot, &target, &base, &a.settings, &|| pb.inc(1))?;
+    pb.finish_and_clear();
+    calibration::write(&out, &c, record)?;
+    say!("{}", c.markdown().trim_end());
+    say!(
+        "\nWrote {} (use it with --boat-params), calibration.csv and calibration.svg beside it ({:.2} s)",
+        out.display(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
 fn progress(total: u64, quiet: bool, unit: &str) -> ProgressBar {
     if quiet {
         return ProgressBar::hidden();
@@ -491,6 +593,10 @@ impl<'a> Ticker<'a> {
         }
     }
 
+    fn reset(&self) {
+        self.count.store(0, std::sync::atomic::Ordering::Relaxed);
+    }
+
     fn tick(&self) {
         let n = self
             .count
@@ -507,11 +613,15 @@ fn learn_cmd(
     episodes: Option<usize>,
     out: &Path,
     experiment: &Option<PathBuf>,
+    boat_params: &Option<PathBuf>,
 ) -> Result<()> {
-    let exp = match experiment {
+    let mut exp = match experiment {
         Some(p) => ExperimentFile::load(p)?,
         None => ExperimentFile::default(),
     };
+    if let Some(b) = boat_params {
+        exp.boat = boat_params::load_params(b)?;
+    }
     let episodes = episodes.unwrap_or(exp.episodes);
     if episodes == 0 {
         bail!("--episodes must be at least 1");
@@ -579,9 +689,18 @@ fn trial_cmd(rules: &Path, frozen: bool, seed: Option<u64>, out: &Option<PathBuf
     Ok(())
 }
 
-fn experiment_cmd(file: &Path, out: &Option<PathBuf>, set: &[String], quiet: bool) -> Result<()> {
+fn experiment_cmd(
+    file: &Path,
+    out: &Option<PathBuf>,
+    set: &[String],
+    boat: &Option<PathBuf>,
+    quiet: bool,
+) -> Result<()> {
     let mut exp = ExperimentFile::load(file)?;
     exp.set = exp.set.merged(&Overrides::parse(set)?);
+    if let Some(b) = boat {
+        exp.boat = boat_params::load_params(b)?;
+    }
     let out = out
         .clone()
         .unwrap_or_else(|| Path::new("results").join(&exp.name));
@@ -602,17 +721,31 @@ fn experiment_cmd(file: &Path, out: &Option<PathBuf>, set: &[String], quiet: boo
         );
     };
     let ticker = Ticker::new(&pb);
-    let result = experiment::run(
-        &exp,
-        &out,
-        &experiment::Progress {
-            on_episode: &|| pb.inc(1),
-            on_vet_start: &vet_start,
-            on_command: &|| ticker.tick(),
-        },
-    )?;
+    let on_arm = |arm: &str, episodes: u64| {
+        // Each arm of a comparison learns, then vets: the bar starts over per arm.
+        ticker.reset();
+        pb.set_position(0);
+        pb.set_length(episodes.max(1));
+        pb.set_message(format!("{}: {arm}", exp.name));
+        pb.set_style(
+            ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} ({elapsed})")
+                .expect("valid template")
+                .progress_chars("=> "),
+        );
+    };
+    let progress = experiment::Progress {
+        on_arm: &on_arm,
+        on_episode: &|| pb.inc(1),
+        on_vet_start: &vet_start,
+        on_command: &|| ticker.tick(),
+    };
+    let text = if exp.arms.is_empty() {
+        experiment::run(&exp, &out, &progress)?.markdown()
+    } else {
+        comparison::run(&exp, &out, &progress)?.markdown()
+    };
     pb.finish_and_clear();
-    say!("{}", result.markdown().trim_end());
+    say!("{}", text.trim_end());
     say!(
         "\nOutputs in {} ({:.2} s)",
         out.display(),
@@ -987,7 +1120,8 @@ fn main() -> ExitCode {
             episodes,
             out,
             experiment,
-        } => learn_cmd(*seed, *episodes, out, experiment),
+            boat_params,
+        } => learn_cmd(*seed, *episodes, out, experiment, boat_params),
         Cmd::Trial {
             rules,
             frozen,
@@ -998,8 +1132,32 @@ fn main() -> ExitCode {
             file,
             out,
             set,
+            boat_params,
             quiet,
-        } => experiment_cmd(file, out, set, *quiet),
+        } => experiment_cmd(file, out, set, boat_params, *quiet),
+        Cmd::Calibrate {
+            urdf,
+            set,
+            physics,
+            boat_params,
+            transitions,
+            seed,
+            min_margin,
+            out,
+            quiet,
+        } => calibrate_cmd(&CalibrateArgs {
+            urdf,
+            set,
+            physics,
+            boat_params,
+            settings: calibration::DesignSettings {
+                transitions: *transitions,
+                seed: *seed,
+                min_margin: *min_margin,
+            },
+            out,
+            quiet: *quiet,
+        }),
         Cmd::VirtualRobot {
             hardware,
             body,

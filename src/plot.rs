@@ -3,7 +3,8 @@
 //! (Fig 12), the leg action history or gait diagram (Fig 13) and the leg-angle time history
 //! of a physics trial (the Fig 15 analogue); and, for vetting learned rule sets on physics,
 //! the transfer rate over a parameter sweep and the boat's against the physics' stability
-//! margin per command.
+//! margin per command; and, for calibrating the boat model, its predicted against the
+//! measured motion per leg transition and grouped bars of rates.
 //!
 //! Everything is drawn with `plotters`' SVG backend and its own `<text>` elements, so no
 //! system fonts are needed (DESIGN.md §6). Each plot is rendered into memory first and then
@@ -76,6 +77,22 @@ pub struct SweepPoint {
     pub reached_goal: usize,
 }
 
+/// One panel of [`prediction_scatter`]: `points` are (predicted by the boat model,
+/// measured), both in `unit`, e.g. one per leg transition.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PredictionPanel<'a> {
+    pub title: &'a str,
+    pub unit: &'a str,
+    pub points: &'a [(f64, f64)],
+}
+
+/// One cluster of [`grouped_bars`]: a bar per (series name, value).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ArmBar {
+    pub label: String,
+    pub values: Vec<(String, f64)>,
+}
+
 const GRID: RGBColor = RGBColor(225, 225, 225);
 const FRAME: RGBColor = RGBColor(120, 120, 120);
 /// Line colours by line kind, the same in Figs 11 and 12: dotted, thin, thick.
@@ -124,6 +141,11 @@ const PAPER_TRANSFER: f64 = 0.7;
 
 const AGREE_COLOR: RGBColor = RGBColor(31, 119, 180);
 const DISAGREE_COLOR: RGBColor = RGBColor(214, 39, 40);
+
+const PREDICTION_COLOR: RGBColor = RGBColor(31, 119, 180);
+/// Width of one panel of [`prediction_scatter`]; the plot is at least [`WIDTH`] wide.
+const PREDICTION_PANEL_W: u32 = 600;
+const PANEL_TITLE_SIZE: u32 = 19;
 
 type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
 type DrawResult = Result<(), Box<dyn StdError>>;
@@ -769,6 +791,281 @@ pub fn margin_scatter(path: &Path, title: &str, points: &[(f64, f64)]) -> Result
         ])?;
         Ok(())
     })
+}
+
+/// Calibration of the boat model: one panel per quantity, side by side, each a scatter of
+/// the measured value (y) against the boat's prediction (x) with the y = x line of a
+/// perfect prediction dashed across it, and above the axes the RMS error of the
+/// prediction and the number of points. Both axes of a panel share one range, from the
+/// panel's own points and 0. Each panel is 600 px wide (the plot 800 to 2400 px). Non-finite
+/// points are skipped.
+pub fn prediction_scatter(
+    path: &Path,
+    title: &str,
+    panels: &[PredictionPanel],
+) -> Result<(), PlotError> {
+    struct Prepared<'a> {
+        panel: &'a PredictionPanel<'a>,
+        finite: Vec<(f64, f64)>,
+        range: (f64, f64),
+        stats: String,
+    }
+    let mut prepared = Vec::with_capacity(panels.len());
+    for panel in panels {
+        let finite: Vec<(f64, f64)> = panel
+            .points
+            .iter()
+            .copied()
+            .filter(|p| p.0.is_finite() && p.1.is_finite())
+            .collect();
+        let (mut lo, mut hi) = (0.0f64, 0.0f64);
+        for &(x, y) in &finite {
+            lo = lo.min(x).min(y);
+            hi = hi.max(x).max(y);
+        }
+        let range = padded_range(lo, hi, if hi > lo { 0.0 } else { 1.0 });
+        let rms = rms_error(&finite);
+        if !(range.0.is_finite() && range.1.is_finite() && rms.is_finite()) {
+            return Err(PlotError::Input {
+                path: path.to_path_buf(),
+                what: format!("{:?} values are too large to plot", panel.title),
+            });
+        }
+        let unit = if panel.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", panel.unit)
+        };
+        let stats = format!("RMS error {rms:.2}{unit}, n = {}", finite.len());
+        prepared.push(Prepared {
+            panel,
+            finite,
+            range,
+            stats,
+        });
+    }
+    let width = (PREDICTION_PANEL_W as usize)
+        .saturating_mul(panels.len())
+        .clamp(WIDTH as usize, 2400) as u32;
+
+    render(path, (width, HEIGHT), |root| {
+        let items = [
+            LegendItem::new("leg transition", Swatch::Speck(PREDICTION_COLOR)),
+            LegendItem::new(
+                "y = x (perfect prediction)",
+                Swatch::Dashed(REFERENCE_COLOR),
+            ),
+        ];
+        let body = title_and_legend(root, title, &items)?;
+        if prepared.is_empty() {
+            return no_data(&body, "no data: no panels");
+        }
+        let areas = body.split_evenly((1, prepared.len()));
+        for (p, area) in prepared.iter().zip(areas.iter()) {
+            let titled = area.titled(p.panel.title, (FONT, PANEL_TITLE_SIZE))?;
+            if p.finite.is_empty() {
+                no_data(&titled, "no data: no finite points")?;
+                continue;
+            }
+            let (stats_row, plot) = titled.split_vertically(LEGEND_ROW_H);
+            let (x0, x1) = p.range;
+            let (ticks, decimals) = decimal_ticks(x0, x1, 6);
+            let mut chart = ChartBuilder::on(&plot)
+                .margin(MARGIN)
+                .margin_right(MARGIN_RIGHT)
+                .x_label_area_size(X_LABEL_AREA)
+                .y_label_area_size(Y_LABEL_AREA)
+                .build_cartesian_2d(
+                    TickedAxis::new(x0, x1, ticks.clone()),
+                    TickedAxis::new(x0, x1, ticks),
+                )?;
+            chart
+                .configure_mesh()
+                .max_light_lines(0)
+                .bold_line_style(GRID)
+                .x_desc(with_unit("boat prediction", p.panel.unit))
+                .y_desc(with_unit("measured", p.panel.unit))
+                .x_label_formatter(&|x| format!("{x:.decimals$}"))
+                .y_label_formatter(&|y| format!("{y:.decimals$}"))
+                .label_style((FONT, LABEL_SIZE))
+                .axis_desc_style((FONT, DESC_SIZE))
+                .draw()?;
+            // The statistics sit in the top right corner, above the axes, hiding no data.
+            let (range_x, _) = chart.plotting_area().get_pixel_range();
+            let (px0, _) = stats_row.get_base_pixel();
+            stats_row.draw_text(
+                &p.stats,
+                &TextStyle::from((FONT, LEGEND_TEXT_SIZE).into_font())
+                    .pos(Pos::new(HPos::Right, VPos::Center)),
+                (range_x.end - px0, LEGEND_ROW_H / 2),
+            )?;
+            // Translucent, so dense clusters read darker; the reference line goes on top.
+            chart.draw_series(
+                p.finite
+                    .iter()
+                    .map(|&q| Circle::new(q, 2, PREDICTION_COLOR.mix(0.5).filled())),
+            )?;
+            chart.draw_series(DashedLineSeries::new(
+                [(x0, x0), (x1, x1)],
+                8,
+                5,
+                REFERENCE_COLOR.stroke_width(2),
+            ))?;
+        }
+        Ok(())
+    })
+}
+
+/// A grouped bar chart of rates: one cluster per group on the x axis, labelled with the
+/// group's label, and in it one bar per (series, value) with the value written above it.
+/// A series has the same colour and place in every cluster (in order of first appearance)
+/// and is named in the legend. The y axis, labelled `y_desc`, runs from 0 to 1 or to the
+/// largest value if that is more. Non-finite values are skipped, and so is a series named
+/// again within a group. The width grows with the number of bars, up to 2400 px.
+pub fn grouped_bars(
+    path: &Path,
+    title: &str,
+    y_desc: &str,
+    groups: &[ArmBar],
+) -> Result<(), PlotError> {
+    let mut series: Vec<&str> = Vec::new();
+    for (name, _) in groups.iter().flat_map(|g| &g.values) {
+        if !series.contains(&name.as_str()) {
+            series.push(name);
+        }
+    }
+    // (group index, series index, value) of each bar to draw.
+    let mut bars: Vec<(usize, usize, f64)> = Vec::new();
+    for (g, group) in groups.iter().enumerate() {
+        let mut seen: Vec<usize> = Vec::new();
+        for (name, value) in &group.values {
+            let s = series
+                .iter()
+                .position(|n| n == name)
+                .expect("every name is a series");
+            if value.is_finite() && !seen.contains(&s) {
+                seen.push(s);
+                bars.push((g, s, *value));
+            }
+        }
+    }
+    let (lo, hi) = bars
+        .iter()
+        .fold((0.0f64, 1.0f64), |(lo, hi), b| (lo.min(b.2), hi.max(b.2)));
+    // Headroom for the values written above (or, below 0, under) the bars.
+    let (y0, y1) = (if lo < 0.0 { 1.1 * lo } else { 0.0 }, 1.1 * hi);
+    if !(y0.is_finite() && y1.is_finite()) {
+        return Err(PlotError::Input {
+            path: path.to_path_buf(),
+            what: "bar values are too large to plot".to_string(),
+        });
+    }
+    let n_groups = groups.len();
+    let n_series = series.len().max(1);
+    let width = n_groups
+        .saturating_mul(n_series.saturating_mul(45).saturating_add(40))
+        .saturating_add(150)
+        .clamp(WIDTH as usize, 2400) as u32;
+    let colors: Vec<RGBColor> = (0..series.len())
+        .map(|s| PALETTE[s % PALETTE.len()])
+        .collect();
+
+    render(path, (width, HEIGHT), |root| {
+        let items: Vec<LegendItem> = series
+            .iter()
+            .zip(&colors)
+            .map(|(name, &color)| LegendItem::new(name, Swatch::Block(color)))
+            .collect();
+        let body = title_and_legend(root, title, &items)?;
+        if bars.is_empty() {
+            return no_data(&body, "no data: no finite bar values");
+        }
+        let x_ticks: Vec<f64> = (0..n_groups).map(|g| g as f64 + 0.5).collect();
+        let (y_ticks, y_decimals) = decimal_ticks(lo.min(0.0), hi, 10);
+        let mut chart = ChartBuilder::on(&body)
+            .margin(MARGIN)
+            .margin_right(MARGIN_RIGHT)
+            .x_label_area_size(X_LABEL_AREA)
+            .y_label_area_size(Y_LABEL_AREA)
+            .build_cartesian_2d(
+                TickedAxis::new(0.0, n_groups as f64, x_ticks),
+                TickedAxis::new(y0, y1, y_ticks),
+            )?;
+        let group_label = |x: &f64| -> String {
+            let g = (x.floor().max(0.0) as usize).min(n_groups - 1);
+            groups[g].label.clone()
+        };
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .max_light_lines(0)
+            .bold_line_style(GRID)
+            .y_desc(y_desc)
+            .x_label_formatter(&group_label)
+            .y_label_formatter(&|y| format!("{y:.y_decimals$}"))
+            .label_style((FONT, LABEL_SIZE))
+            .axis_desc_style((FONT, DESC_SIZE))
+            .draw()?;
+
+        // A cluster fills the middle 80 % of its group's unit; each series has a slot in it.
+        let slot = 0.8 / n_series as f64;
+        let left = |g: usize, s: usize| g as f64 + 0.1 + slot * s as f64;
+        chart.draw_series(bars.iter().map(|&(g, s, v)| {
+            let x = left(g, s);
+            Rectangle::new(
+                [(x + 0.08 * slot, 0.0), (x + 0.92 * slot, v)],
+                colors[s].filled(),
+            )
+        }))?;
+        let value_style = TextStyle::from((FONT, LABEL_SIZE - 2).into_font());
+        chart.draw_series(bars.iter().map(|&(g, s, v)| {
+            let (dy, vpos) = if v < 0.0 {
+                (3, VPos::Top)
+            } else {
+                (-3, VPos::Bottom)
+            };
+            EmptyElement::at((left(g, s) + 0.5 * slot, v))
+                + Text::new(
+                    format!("{v:.2}"),
+                    (0, dy),
+                    value_style.pos(Pos::new(HPos::Center, vpos)),
+                )
+        }))?;
+        if lo < 0.0 {
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![(0.0, 0.0), (n_groups as f64, 0.0)],
+                BLACK.stroke_width(1),
+            )))?;
+        }
+        Ok(())
+    })
+}
+
+/// The root mean square of measured − predicted over `points` (0 for none), scaled by the
+/// largest error first so large errors do not overflow; infinite if an error is.
+fn rms_error(points: &[(f64, f64)]) -> f64 {
+    let scale = points
+        .iter()
+        .map(|&(predicted, measured)| (measured - predicted).abs())
+        .fold(0.0, f64::max);
+    if scale == 0.0 || !scale.is_finite() {
+        return scale;
+    }
+    let mean_sq = points
+        .iter()
+        .map(|&(predicted, measured)| ((measured - predicted) / scale).powi(2))
+        .sum::<f64>()
+        / points.len() as f64;
+    scale * mean_sq.sqrt()
+}
+
+/// `desc [unit]`, or `desc` alone without a unit.
+fn with_unit(desc: &str, unit: &str) -> String {
+    if unit.is_empty() {
+        desc.to_string()
+    } else {
+        format!("{desc} [{unit}]")
+    }
 }
 
 // ---------------------------------------------------------------------------------------
@@ -1840,6 +2137,279 @@ mod tests {
         assert!(!d.join("c.svg").exists());
     }
 
+    fn calibration_panels<'a>(
+        forward: &'a [(f64, f64)],
+        rotation: &'a [(f64, f64)],
+    ) -> [PredictionPanel<'a>; 2] {
+        [
+            PredictionPanel {
+                title: "forward displacement",
+                unit: "cm",
+                points: forward,
+            },
+            PredictionPanel {
+                title: "rotation",
+                unit: "deg",
+                points: rotation,
+            },
+        ]
+    }
+
+    fn svg_width(svg: &str) -> u32 {
+        let w = svg.split("width=\"").nth(1).unwrap();
+        w[..w.find('"').unwrap()].parse().unwrap()
+    }
+
+    #[test]
+    fn prediction_scatter_draws_each_panel_with_its_rms_error() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("calibration.svg");
+        // Errors 1 and 0: RMS √½ = 0.71. Errors −3, 0 and 1 of the finite three: √(10/3).
+        let forward = [(1.0, 2.0), (2.0, 2.0)];
+        let rotation = [
+            (10.0, 7.0),
+            (-5.0, -5.0),
+            (0.0, 1.0),
+            (f64::NAN, 3.0),
+            (2.0, f64::INFINITY),
+        ];
+        let panels = calibration_panels(&forward, &rotation);
+        prediction_scatter(&p, "Boat calibration", &panels).unwrap();
+        let svg = read(&p);
+        assert_svg(
+            &svg,
+            &[
+                "Boat calibration",
+                "leg transition",
+                "y = x (perfect prediction)",
+                "forward displacement",
+                "rotation",
+                "boat prediction [cm]",
+                "measured [cm]",
+                "boat prediction [deg]",
+                "measured [deg]",
+                "RMS error 0.71 cm, n = 2",
+                "RMS error 1.83 deg, n = 3",
+                "0",
+            ],
+        );
+        assert_eq!(svg_width(&svg), 2 * PREDICTION_PANEL_W);
+        assert!(!svg.contains("NaN") && !svg.contains("inf"));
+        // One translucent speck per finite point (the legend's is larger).
+        assert_eq!(circles(&svg, PREDICTION_COLOR, 2).len(), 5);
+        // Every dash of the reference line lies on one rising diagonal per panel.
+        let dashes = polylines(&svg, REFERENCE_COLOR);
+        let diagonal: Vec<_> = dashes
+            .iter()
+            .filter(|l| l.len() == 2 && l[1].0 > l[0].0 && l[1].1 < l[0].1)
+            .collect();
+        assert!(diagonal.len() > 20, "no y = x line: {dashes:?}");
+        // Signed pixel distance of a dot below the y = x line of its panel (the half of
+        // the plot it is in): (1, 2) is above the forward line, (-5, -5) on the rotation one.
+        let half = svg_width(&svg) as i32 / 2;
+        let below_line = |(x, y): (i32, i32)| -> f64 {
+            let ends: Vec<(i32, i32)> = diagonal
+                .iter()
+                .flat_map(|l| l.iter().copied())
+                .filter(|q| (q.0 < half) == (x < half))
+                .collect();
+            let a = *ends.iter().min().unwrap();
+            let b = *ends.iter().max().unwrap();
+            let (dx, dy) = (f64::from(b.0 - a.0), f64::from(b.1 - a.1));
+            (dx * f64::from(y - a.1) - dy * f64::from(x - a.0)) / dx.hypot(dy)
+        };
+        let dots = circles(&svg, PREDICTION_COLOR, 2);
+        assert!(dots[0].1 == dots[1].1 && dots[0].0 < dots[1].0, "{dots:?}");
+        assert!(below_line(dots[0]) < -10.0 && below_line(dots[1]).abs() <= 1.5);
+        assert!(dots[3].0 > half && below_line(dots[3]).abs() <= 1.5);
+        assert_eq!(rms_error(&[(1.0, 2.0), (2.0, 2.0)]), 0.5f64.sqrt());
+        assert_eq!(rms_error(&[]), 0.0);
+        assert_eq!(rms_error(&[(f64::MAX, -f64::MAX)]), f64::INFINITY);
+    }
+
+    #[test]
+    fn prediction_scatter_without_finite_points_says_no_data() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        prediction_scatter(&d.join("a.svg"), "no panels", &[]).unwrap();
+        let svg = read(&d.join("a.svg"));
+        assert_svg(&svg, &["no panels", "no data: no panels"]);
+        assert_eq!(svg_width(&svg), WIDTH);
+
+        // One empty and one all-NaN panel next to a single point at the origin.
+        let nan = [(f64::NAN, 1.0), (0.0, f64::NEG_INFINITY)];
+        let mut panels = calibration_panels(&[], &nan).to_vec();
+        panels.push(PredictionPanel {
+            title: "origin",
+            unit: "",
+            points: &[(0.0, 0.0)],
+        });
+        prediction_scatter(&d.join("b.svg"), "sparse", &panels).unwrap();
+        let svg = read(&d.join("b.svg"));
+        assert_svg(
+            &svg,
+            &[
+                "sparse",
+                "forward displacement",
+                "rotation",
+                "origin",
+                "RMS error 0.00, n = 1",
+                "boat prediction",
+                "measured",
+            ],
+        );
+        let notes = texts(&svg)
+            .iter()
+            .filter(|t| *t == "no data: no finite points")
+            .count();
+        assert_eq!(notes, 2);
+        assert_eq!(circles(&svg, PREDICTION_COLOR, 2).len(), 1);
+        assert!(!svg.contains("NaN") && !svg.contains("inf"));
+
+        let huge = [(f64::MAX, -f64::MAX)];
+        let e = prediction_scatter(&d.join("c.svg"), "huge", &calibration_panels(&huge, &[]))
+            .unwrap_err();
+        assert!(
+            e.to_string().contains("c.svg") && e.to_string().contains("forward"),
+            "{e}"
+        );
+        assert!(!d.join("c.svg").exists());
+    }
+
+    fn arms(noise: f64) -> Vec<ArmBar> {
+        let arm = |label: &str, values: &[(&str, f64)]| ArmBar {
+            label: label.to_string(),
+            values: values.iter().map(|&(n, v)| (n.to_string(), v)).collect(),
+        };
+        vec![
+            arm(
+                "paper",
+                &[("nominal robot", 0.7), ("perturbed family", 0.5)],
+            ),
+            arm(
+                "calibrated",
+                &[("nominal robot", 0.1), ("perturbed family", 0.05)],
+            ),
+            arm(
+                "calibrated + noise",
+                &[("perturbed family", f64::NAN), ("nominal robot", noise)],
+            ),
+        ]
+    }
+
+    /// The filled rectangles of `color` as (x, y, width, height) in pixels.
+    fn bars(svg: &str, color: RGBColor) -> Vec<(i32, i32, i32, i32)> {
+        elements(svg, "rect")
+            .into_iter()
+            .filter(|r| attr(r, "fill") == hex(color))
+            .map(|r| {
+                let n = |k: &str| attr(r, k).parse::<i32>().unwrap();
+                (n("x"), n("y"), n("width"), n("height"))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn grouped_bars_draw_a_labelled_bar_per_value_in_series_colours() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("arms.svg");
+        grouped_bars(&p, "Transfer by arm", "transfer rate", &arms(1.0)).unwrap();
+        let svg = read(&p);
+        assert_svg(
+            &svg,
+            &[
+                "Transfer by arm",
+                "nominal robot",
+                "perturbed family",
+                "paper",
+                "calibrated",
+                "calibrated + noise",
+                "transfer rate",
+                "0.70",
+                "0.50",
+                "0.10",
+                "0.05",
+                "1.00",
+                "0.0",
+                "1.0",
+            ],
+        );
+        assert!(!svg.contains("NaN"));
+        // The first bar of each colour is its legend box; the NaN bar is not drawn.
+        let nominal = bars(&svg, PALETTE[0]);
+        let perturbed = bars(&svg, PALETTE[1]);
+        assert_eq!((nominal.len(), perturbed.len()), (4, 3));
+        let (nominal, perturbed) = (&nominal[1..], &perturbed[1..]);
+        // Left to right by group, each nominal bar left of its group's perturbed one.
+        assert!(nominal.windows(2).all(|w| w[0].0 < w[1].0));
+        assert!(nominal[0].0 < perturbed[0].0 && perturbed[0].0 < nominal[1].0);
+        assert!(nominal[1].0 < perturbed[1].0 && perturbed[1].0 < nominal[2].0);
+        // All bars equally wide and standing on one baseline, heights in value order.
+        let bottom = |b: &(i32, i32, i32, i32)| b.1 + b.3;
+        assert!(nominal
+            .iter()
+            .chain(perturbed)
+            .all(|b| (b.2 - nominal[0].2).abs() <= 1));
+        assert!(nominal
+            .iter()
+            .chain(perturbed)
+            .all(|b| (bottom(b) - bottom(&nominal[0])).abs() <= 1));
+        let h = |b: &(i32, i32, i32, i32)| b.3;
+        assert!(h(&nominal[2]) > h(&nominal[0]) && h(&nominal[0]) > h(&perturbed[0]));
+        assert!(h(&perturbed[0]) > h(&nominal[1]) && h(&nominal[1]) > h(&perturbed[1]));
+
+        // A rate above 1 stretches the axis to it.
+        let q = dir.path().join("over.svg");
+        grouped_bars(&q, "over", "rate", &arms(1.6)).unwrap();
+        assert_svg(&read(&q), &["1.60", "1.6"]);
+    }
+
+    #[test]
+    fn grouped_bars_without_finite_values_say_no_data() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        grouped_bars(&d.join("a.svg"), "no arms", "rate", &[]).unwrap();
+        let nan = [ArmBar {
+            label: "paper".into(),
+            values: vec![
+                ("nominal robot".into(), f64::NAN),
+                ("perturbed family".into(), f64::INFINITY),
+            ],
+        }];
+        grouped_bars(&d.join("b.svg"), "nan arms", "rate", &nan).unwrap();
+        for (f, title) in [("a", "no arms"), ("b", "nan arms")] {
+            let svg = read(&d.join(format!("{f}.svg")));
+            assert_svg(&svg, &[title, "no data: no finite bar values"]);
+            assert!(!svg.contains("NaN") && !svg.contains("inf"));
+        }
+        assert_svg(
+            &read(&d.join("b.svg")),
+            &["nominal robot", "perturbed family"],
+        );
+        let huge = [ArmBar {
+            label: "huge".into(),
+            values: vec![("x".into(), f64::MAX)],
+        }];
+        let e = grouped_bars(&d.join("c.svg"), "huge", "rate", &huge).unwrap_err();
+        assert!(e.to_string().contains("c.svg"), "{e}");
+        assert!(!d.join("c.svg").exists());
+    }
+
+    #[test]
+    fn calibration_plots_into_a_missing_directory_are_write_errors_naming_the_path() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("no/such/dir/calibration.svg");
+        let forward = [(1.0, 2.0)];
+        let e = prediction_scatter(&p, "t", &calibration_panels(&forward, &[])).unwrap_err();
+        assert!(matches!(e, PlotError::Write { .. }), "{e:?}");
+        assert!(e.to_string().contains("no/such/dir/calibration.svg"), "{e}");
+        let q = dir.path().join("no/such/dir/arms.svg");
+        let e = grouped_bars(&q, "t", "rate", &arms(0.5)).unwrap_err();
+        assert!(matches!(e, PlotError::Write { .. }), "{e:?}");
+        assert!(e.to_string().contains("no/such/dir/arms.svg"), "{e}");
+        assert!(!p.exists() && !q.exists());
+    }
+
     #[test]
     fn empty_inputs_give_no_data_plots() {
         let dir = tempfile::tempdir().unwrap();
@@ -1920,10 +2490,13 @@ mod tests {
             leg_angles(&d.join(format!("a{tag}.svg")), "a", &angles).unwrap();
             transfer_sweep(&d.join(format!("s{tag}.svg")), "s", "p", &sweep).unwrap();
             margin_scatter(&d.join(format!("m{tag}.svg")), "m", &margins).unwrap();
+            let panels = calibration_panels(&margins[..100], &margins[100..]);
+            prediction_scatter(&d.join(format!("p{tag}.svg")), "p", &panels).unwrap();
+            grouped_bars(&d.join(format!("b{tag}.svg")), "b", "y", &arms(0.4)).unwrap();
         };
         draw_all("1");
         draw_all("2");
-        for f in ["h", "r", "g", "t", "a", "s", "m"] {
+        for f in ["h", "r", "g", "t", "a", "s", "m", "p", "b"] {
             let a = std::fs::read(d.join(format!("{f}1.svg"))).unwrap();
             let b = std::fs::read(d.join(format!("{f}2.svg"))).unwrap();
             assert!(!a.is_empty());

@@ -102,12 +102,18 @@ fn q_is_the_gauge_and_the_fit_keeps_it() {
     assert_close("p", c.params.p, 3.2, 0.03);
     assert_close("c_v", c.params.c_v, 0.35, 0.02);
     // The same data fitted in the gauge q = 1 give the same predictions.
-    let one = BoatParams { q: 1.0, ..t.clone() };
+    let one = BoatParams {
+        q: 1.0,
+        ..t.clone()
+    };
     let d = calibration::calibrate(&synthetic(&t, 0.05, 0.1, 3), &one);
     assert_close("p/q", d.params.p, 1.6, 0.03);
     assert_close("c_v q", d.params.c_v, 0.7, 0.02);
     for (a, b) in c.rows.iter().zip(&d.rows) {
-        assert!((a.predicted_dv_cm - b.predicted_dv_cm).abs() < 0.05, "{a:?} {b:?}");
+        assert!(
+            (a.predicted_dv_cm - b.predicted_dv_cm).abs() < 0.05,
+            "{a:?} {b:?}"
+        );
     }
 }
 
@@ -130,7 +136,10 @@ fn force_moment_follow_eqs_19_and_20() {
     let s = Sample::of(&from, &to, 0.0, 0.0);
     // Example 3: F = 4p, M = −4p as printed (right legs push), +4p physically.
     assert_eq!(s.force_moment(2.0, 1.0, TurnConvention::Paper), (8.0, -8.0));
-    assert_eq!(s.force_moment(2.0, 1.0, TurnConvention::Physical), (8.0, 8.0));
+    assert_eq!(
+        s.force_moment(2.0, 1.0, TurnConvention::Physical),
+        (8.0, 8.0)
+    );
 }
 
 #[test]
