@@ -207,9 +207,9 @@ pub struct BoatStep {
 #[derive(Clone, Debug)]
 pub struct BoatModel {
     /// The parameters as given.
-    base: BoatParams,
-    /// This episode's parameters (the base ones unless randomized).
-    params: BoatParams,
+    given: BoatParams,
+    /// This episode's parameters (the given ones unless randomized).
+    episode: BoatParams,
     noise_rng: ChaCha8Rng,
     margins: MarginTable,
     command: Command,
@@ -231,8 +231,8 @@ impl BoatModel {
         let mut noise_rng = ChaCha8Rng::seed_from_u64(params.noise.seed.unwrap_or(seed));
         noise_rng.set_stream(NOISE_STREAM);
         BoatModel {
-            base: params.clone(),
-            params,
+            given: params.clone(),
+            episode: params,
             noise_rng,
             margins: MarginTable::new(robot),
             command: Command::STANDING,
@@ -242,24 +242,24 @@ impl BoatModel {
 
     /// The parameters as given.
     pub fn params(&self) -> &BoatParams {
-        &self.base
+        &self.given
     }
 
     /// This episode's parameters: the given ones, randomized at the last reset if the
     /// noise settings say so.
     pub fn episode_params(&self) -> &BoatParams {
-        &self.params
+        &self.episode
     }
 
     /// Draw the next episode's parameters (a no-op without randomization).
     fn randomize(&mut self) {
-        let noise = &self.base.noise;
+        let noise = &self.given.noise;
         if !noise.has_randomization() {
             return;
         }
         let d = noise.draw_episode(&mut self.noise_rng);
-        let b = &self.base;
-        self.params = BoatParams {
+        let b = &self.given;
+        self.episode = BoatParams {
             p: b.p * d.p_factor,
             q: b.q * d.q_factor,
             c_v: b.c_v * d.c_v_factor,
@@ -293,11 +293,11 @@ impl BoatModel {
     /// Execute one command and return the full step record.
     pub fn step(&mut self, to: &Command) -> BoatStep {
         let margin = self.margins.margin(to);
-        let mut stable = is_stable(margin, self.params.min_margin);
-        if stable && self.params.support == Support::Transition {
+        let mut stable = is_stable(margin, self.episode.min_margin);
+        if stable && self.episode.support == Support::Transition {
             let (a, b) = transition_supports(&self.command, to);
-            stable = is_stable(self.margins.margin(&a), self.params.min_margin)
-                && is_stable(self.margins.margin(&b), self.params.min_margin);
+            stable = is_stable(self.margins.margin(&a), self.episode.min_margin)
+                && is_stable(self.margins.margin(&b), self.episode.min_margin);
         }
         if !stable {
             let none = BoatMotion {
@@ -313,11 +313,11 @@ impl BoatModel {
                 margin,
             };
         }
-        let mut m = motion(&self.command, to, &self.params);
+        let mut m = motion(&self.command, to, &self.episode);
         let heading = self.pose.theta;
         let mut lateral_m = 0.0;
-        if self.base.noise.has_step_noise() {
-            let n = self.base.noise.draw_step(&mut self.noise_rng);
+        if self.given.noise.has_step_noise() {
+            let n = self.given.noise.draw_step(&mut self.noise_rng);
             m.dv_cm += n.dv_cm;
             m.dtheta_deg += n.dtheta_deg;
             lateral_m = n.lateral_cm / 100.0;
@@ -379,7 +379,7 @@ impl Body for BoatModel {
         self.randomize();
         self.place(*command, pose);
         let margin = self.margins.margin(command);
-        Ok(self.observe(is_stable(margin, self.params.min_margin), margin))
+        Ok(self.observe(is_stable(margin, self.episode.min_margin), margin))
     }
 
     fn execute(

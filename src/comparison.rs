@@ -127,7 +127,11 @@ impl ArmResult {
 
 /// The boat of one arm: its own (or the experiment's), with the calibration applied if it
 /// asks for it.
-fn arm_boat(exp: &ExperimentFile, arm: &experiment::Arm, cal: Option<&Calibration>) -> BoatParams {
+pub fn arm_boat(
+    exp: &ExperimentFile,
+    arm: &experiment::Arm,
+    cal: Option<&Calibration>,
+) -> BoatParams {
     let mut b = arm.boat.clone().unwrap_or_else(|| exp.boat.clone());
     if let (true, Some(c)) = (arm.calibrate, cal) {
         b.p = c.params.p;

@@ -391,11 +391,12 @@ pub struct FamilyRow {
     pub heading_drift_deg: f64,
 }
 
-/// `name=value` pairs of the overrides set, in `KNOWN` order.
+/// `name=value` pairs of the overrides set, in `KNOWN` order, to 3 decimals (the exact
+/// values are in each vetting.json).
 pub fn overrides_label(o: &Overrides) -> String {
     overrides::KNOWN
         .iter()
-        .filter_map(|(n, _)| o.get(n).map(|v| format!("{n}={v}")))
+        .filter_map(|(n, _)| o.get(n).map(|v| format!("{n}={v:.3}")))
         .collect::<Vec<_>>()
         .join(" ")
 }

@@ -50,7 +50,7 @@ impl Family {
         }
         for (name, &[lo, hi]) in &self.set {
             overrides::rule_of(name).map_err(|e| format!("family.set.{name}: {e}"))?;
-            if !(lo <= hi) {
+            if lo.is_nan() || hi.is_nan() || lo > hi {
                 return Err(format!(
                     "family.set.{name}: expected [lo, hi] with lo <= hi, got [{lo}, {hi}]"
                 ));

@@ -184,6 +184,11 @@ enum Cmd {
         /// experiment file: dt, ground_friction, motor_stiffness, ...) [default: built-in].
         #[arg(long, value_name = "FILE")]
         physics: Option<PathBuf>,
+        /// Boat parameter file (e.g. from `gaitlab calibrate`) whose per-move predictions
+        /// are checked against the physics trials (`boat_prediction` in vetting.json, not
+        /// part of the verdict) [default: the boat the rule set learned on].
+        #[arg(long = "boat-params", value_name = "FILE")]
+        boat_params: Option<PathBuf>,
         /// Hide the progress bar.
         #[arg(long)]
         quiet: bool,
@@ -789,6 +794,7 @@ fn vet_cmd(
     seed: Option<u64>,
     set: &[String],
     physics: &Option<PathBuf>,
+    boat_params: &Option<PathBuf>,
     quiet: bool,
 ) -> Result<bool> {
     if trials == 0 {
@@ -822,12 +828,17 @@ fn vet_cmd(
     pb.set_message(format!("vetting {}", rules.display()));
     let started = std::time::Instant::now();
     let ticker = Ticker::new(&pb);
-    let v = vetting::vet(
+    let (boat, boat_source) = match boat_params {
+        Some(p) => (boat_params::load_params(p)?, p.display().to_string()),
+        None => (file.params.boat.clone(), "rule set".to_string()),
+    };
+    let v = vetting::vet_with_boat(
         &file,
         &bytes,
         &rules.display().to_string(),
         &target,
         &settings,
+        (&boat, &boat_source),
         &|| ticker.tick(),
     )?;
     pb.finish_and_clear();
@@ -1210,9 +1221,19 @@ fn main() -> ExitCode {
             seed,
             set,
             physics,
+            boat_params,
             quiet,
         } => match vet_cmd(
-            rules, urdf, *trials, out, *frozen, *seed, set, physics, *quiet,
+            rules,
+            urdf,
+            *trials,
+            out,
+            *frozen,
+            *seed,
+            set,
+            physics,
+            boat_params,
+            *quiet,
         ) {
             Ok(true) => Ok(()),
             Ok(false) => return ExitCode::from(2),

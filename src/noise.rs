@@ -201,7 +201,7 @@ mod tests {
             (a.min(d.p_factor), b.max(d.p_factor))
         });
         assert!(
-            lo >= 0.8 && lo < 0.81 && hi <= 1.2 && hi > 1.19,
+            (0.8..0.81).contains(&lo) && hi <= 1.2 && hi > 1.19,
             "{lo} {hi}"
         );
         assert!(draws.iter().all(|d| d.q_factor == 1.0));
