@@ -8,16 +8,6 @@ use common::*;
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
-/// Exit status 1 (an error, not a failed verdict), no panic, every needle in stderr.
-fn assert_error(o: &Output, needles: &[&str]) {
-    let e = stderr(o);
-    assert_eq!(o.status.code(), Some(1), "stderr: {e}");
-    assert!(!e.contains("panicked"), "panic: {e}");
-    for n in needles {
-        assert!(e.contains(n), "stderr does not mention {n:?}: {e}");
-    }
-}
-
 /// A rule set learned by the CLI: a short run, so that vetting it is quick.
 fn learned(dir: &Path) -> PathBuf {
     let exp = write(dir, "short.toml", "[task]\nmax_steps = 80\n");
@@ -272,7 +262,11 @@ fn experiment_vets_every_rule_set_and_sweeps_a_parameter() {
     assert!(out.join("sweep.svg").exists());
     let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
     assert!(
-        summary.lines().next().unwrap().ends_with("transferred"),
+        summary
+            .lines()
+            .next()
+            .unwrap()
+            .ends_with(",transferred,family_transferred,family_robots"),
         "{summary}"
     );
 }

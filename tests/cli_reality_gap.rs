@@ -10,15 +10,6 @@ use std::process::Output;
 
 use gaitlab::boat_params::BoatParamsFile;
 
-fn assert_error(o: &Output, needles: &[&str]) {
-    let e = stderr(o);
-    assert_eq!(o.status.code(), Some(1), "stderr: {e}");
-    assert!(!e.contains("panicked"), "panic: {e}");
-    for n in needles {
-        assert!(e.contains(n), "stderr does not mention {n:?}: {e}");
-    }
-}
-
 fn calibrate(out: &Path) -> Output {
     gaitlab(&[
         "calibrate",
