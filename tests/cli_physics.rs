@@ -6,7 +6,6 @@ mod common;
 use common::*;
 
 use std::path::{Path, PathBuf};
-use std::process::Output;
 
 /// A rule set learned by the CLI: a short run, so that vetting it is quick.
 fn learned(dir: &Path) -> PathBuf {
