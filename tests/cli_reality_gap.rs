@@ -9,6 +9,7 @@ use std::path::Path;
 use std::process::Output;
 
 use gaitlab::boat_params::BoatParamsFile;
+use gaitlab::experiment::ExperimentFile;
 
 fn calibrate(out: &Path) -> Output {
     gaitlab(&[
@@ -299,4 +300,46 @@ fn bad_arms_and_families_are_named() {
         assert_error(&o, &all);
         assert!(!out.exists(), "{text}: nothing written");
     }
+}
+
+#[test]
+fn the_shipped_experiment_files_load_and_say_what_they_run() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let p = entry.unwrap().path();
+        if p.extension().is_some_and(|e| e == "toml") {
+            ExperimentFile::load(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            n += 1;
+        }
+    }
+    assert!(n >= 4, "{n} experiment files");
+    // The paper file writes out the defaults: the same protocol.
+    let paper = ExperimentFile::load(&dir.join("paper.toml")).unwrap();
+    assert_eq!(
+        ExperimentFile {
+            name: "experiment".into(),
+            ..paper
+        },
+        ExperimentFile::default()
+    );
+    let gap = ExperimentFile::load(&dir.join("reality-gap.toml")).unwrap();
+    let names: Vec<&str> = gap.arms.iter().map(|a| a.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "paper",
+            "calibrated",
+            "calibrated-noise",
+            "calibrated-noise-transition",
+            "paper-transition"
+        ]
+    );
+    assert_eq!(gap.seeds, (1..=10).collect::<Vec<_>>());
+    assert_eq!(gap.family.as_ref().unwrap().robots, 6);
+    assert!(!gap.arms[1].noise_from_residuals && gap.arms[2].noise_from_residuals);
+    let oos = ExperimentFile::load(&dir.join("reality-gap-seeds-11-40.toml")).unwrap();
+    assert_eq!(oos.seeds, (11..=40).collect::<Vec<_>>());
+    assert_eq!((oos.family, oos.calibration), (gap.family, gap.calibration));
+    assert_eq!(oos.arms, [gap.arms[0].clone(), gap.arms[3].clone()]);
 }
