@@ -449,7 +449,8 @@ pub fn learn_all(
 /// Progress callbacks of [`run`]: after every episode of every learning run, and after
 /// every command of every vetting trial.
 pub struct Progress<'a> {
-    /// Called when an arm of a comparison starts: (arm name, episodes it will learn).
+    /// Called when a phase of a comparison starts: (what, units of work it will tick on
+    /// `on_episode`): the calibration (transitions), then each arm (its episodes).
     pub on_arm: &'a (dyn Fn(&str, u64) + Sync),
     pub on_episode: &'a (dyn Fn() + Sync),
     /// Called once with the vetting's command budget (seeds × trials × max_steps, times

@@ -712,11 +712,14 @@ fn experiment_cmd(
     let pb = progress((exp.seeds.len() * exp.episodes) as u64, quiet, "episodes");
     pb.set_message(format!("{}: learning, {} seeds", exp.name, exp.seeds.len()));
     let started = std::time::Instant::now();
+    // The phase of a comparison, so that the vetting message names its arm.
+    let phase = std::sync::Mutex::new(exp.name.clone());
     let vet_start = |budget: u64| {
         // Trials end at the goal, so the bar is an upper bound of the work left.
         pb.set_position(0);
         pb.set_length(budget);
-        pb.set_message(format!("{}: vetting on physics", exp.name));
+        let what = phase.lock().map(|p| p.clone()).unwrap_or_default();
+        pb.set_message(format!("{what}: vetting on physics"));
         pb.set_style(
             ProgressStyle::with_template(
                 "{msg} [{bar:40}] {pos}/{len} commands at most ({elapsed})",
@@ -726,12 +729,17 @@ fn experiment_cmd(
         );
     };
     let ticker = Ticker::new(&pb);
-    let on_arm = |arm: &str, episodes: u64| {
-        // Each arm of a comparison learns, then vets: the bar starts over per arm.
+    let on_arm = |arm: &str, units: u64| {
+        // Each phase of a comparison (the calibration, then every arm's learning and
+        // vetting) starts the bar over.
         ticker.reset();
+        let what = format!("{}: {arm}", exp.name);
+        if let Ok(mut p) = phase.lock() {
+            p.clone_from(&what);
+        }
         pb.set_position(0);
-        pb.set_length(episodes.max(1));
-        pb.set_message(format!("{}: {arm}", exp.name));
+        pb.set_length(units.max(1));
+        pb.set_message(what);
         pb.set_style(
             ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} ({elapsed})")
                 .expect("valid template")
