@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::boat::BoatParams;
-use crate::calibration::{Calibration, DesignSettings, Fit, Residuals, TransitionRow};
+use crate::calibration::{Calibration, DesignSettings, Fit, Residuals, TransitionRow, Uncertainty};
 use crate::files::{self, FileError};
 use crate::overrides::Overrides;
 use crate::vetting::Hashed;
@@ -30,6 +30,9 @@ pub struct CalibrationRecord {
     pub design: DesignSettings,
     pub fit: Fit,
     pub residuals: Residuals,
+    /// Bootstrap spread of p, c_v, c_θ.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<Uncertainty>,
 }
 
 /// A boat parameter file.

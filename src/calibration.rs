@@ -53,6 +53,8 @@ pub struct DesignSettings {
     /// Smallest stability margin (m) of the stances before and after, and of the legs
     /// down throughout the move, so that no designed move falls. Default 0.02.
     pub min_margin: f64,
+    /// Bootstrap resamples for the parameters' uncertainty (0: none). Default 200.
+    pub bootstrap: usize,
 }
 
 impl Default for DesignSettings {
@@ -61,6 +63,7 @@ impl Default for DesignSettings {
             transitions: 240,
             seed: 1,
             min_margin: 0.02,
+            bootstrap: 200,
         }
     }
 }
@@ -72,6 +75,12 @@ impl DesignSettings {
             return Err(format!(
                 "calibration.transitions must be at least 8, got {}",
                 self.transitions
+            ));
+        }
+        if self.bootstrap > 100_000 {
+            return Err(format!(
+                "calibration.bootstrap must be at most 100000, got {}",
+                self.bootstrap
             ));
         }
         if !(self.min_margin.is_finite() && self.min_margin >= 0.0) {
@@ -449,6 +458,78 @@ pub struct Calibration {
     pub fit: Fit,
     pub residuals: Residuals,
     pub rows: Vec<TransitionRow>,
+    /// Bootstrap spread of the fitted parameters ([`run`] fills it in).
+    pub uncertainty: Option<Uncertainty>,
+}
+
+/// The spread of one fitted parameter over bootstrap resamples.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Spread {
+    pub sd: f64,
+    /// 2.5 % and 97.5 % percentiles: a 95 % interval.
+    pub ci95: [f64; 2],
+}
+
+/// How well the transitions pin the parameters down: the fit repeated on resamples of
+/// the transitions (with replacement).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Uncertainty {
+    pub resamples: usize,
+    /// Seed of the resampling (ChaCha8 stream 2 of the design seed).
+    pub seed: u64,
+    pub p: Spread,
+    pub c_v: Spread,
+    pub c_theta: Spread,
+}
+
+fn spread(v: &mut [f64]) -> Spread {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    let mean = v.iter().sum::<f64>() / n as f64;
+    let sd = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n.max(2) - 1) as f64).sqrt();
+    let at = |q: f64| v[((q * (n - 1) as f64).round() as usize).min(n - 1)];
+    Spread {
+        sd,
+        ci95: [at(0.025), at(0.975)],
+    }
+}
+
+/// Bootstrap the fit of the non-fallen measurements: `resamples` fits, each on as many
+/// transitions drawn with replacement. `None` for no resamples or no data.
+pub fn bootstrap(
+    measurements: &[Measurement],
+    base: &BoatParams,
+    resamples: usize,
+    seed: u64,
+) -> Option<Uncertainty> {
+    let samples: Vec<Sample> = measurements
+        .iter()
+        .filter(|m| !m.fell)
+        .map(|m| Sample::of(&m.transition.from, &m.transition.to, m.dv_cm, m.dtheta_deg))
+        .collect();
+    if resamples == 0 || samples.is_empty() {
+        return None;
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(2);
+    let draws: Vec<Vec<Sample>> = (0..resamples)
+        .map(|_| {
+            (0..samples.len())
+                .map(|_| samples[rng.random_range(0..samples.len())])
+                .collect()
+        })
+        .collect();
+    let fits = parallel_map(&draws, &|d: &Vec<Sample>| fit(d, base.q, base.turn));
+    let mut p: Vec<f64> = fits.iter().map(|f| f.p).collect();
+    let mut c_v: Vec<f64> = fits.iter().map(|f| f.c_v).collect();
+    let mut c_theta: Vec<f64> = fits.iter().map(|f| f.c_theta).collect();
+    Some(Uncertainty {
+        resamples,
+        seed,
+        p: spread(&mut p),
+        c_v: spread(&mut c_v),
+        c_theta: spread(&mut c_theta),
+    })
 }
 
 fn kind(f: f64, m: f64) -> &'static str {
@@ -593,6 +674,7 @@ pub fn calibrate(measurements: &[Measurement], base: &BoatParams) -> Calibration
         fit,
         residuals,
         rows,
+        uncertainty: None,
     }
 }
 
@@ -624,7 +706,8 @@ pub fn run(
     let physics = target.model()?.params().clone();
     let transitions = design(robot, settings);
     let measured = measure(target, &transitions, on_done)?;
-    let c = calibrate(&measured, base);
+    let mut c = calibrate(&measured, base);
+    c.uncertainty = bootstrap(&measured, base, settings.bootstrap, settings.seed);
     let record = CalibrationRecord {
         gaitlab_version: env!("CARGO_PKG_VERSION").into(),
         urdf: Hashed {
@@ -640,6 +723,7 @@ pub fn run(
         design: settings.clone(),
         fit: c.fit,
         residuals: c.residuals.clone(),
+        uncertainty: c.uncertainty.clone(),
     };
     Ok((c, record))
 }
@@ -721,6 +805,18 @@ impl Calibration {
                 g.rms_error_dtheta_deg,
                 g.mean_abs_dtheta_deg,
                 g.rms_lateral_cm
+            ));
+        }
+        if let Some(u) = &self.uncertainty {
+            s.push_str(&format!(
+                "\n95 % intervals over {} bootstrap resamples of the transitions: p {:.3}–{:.3}, c_v {:.3}–{:.3} cm, c_θ {:.3}–{:.3}°.\n",
+                u.resamples,
+                u.p.ci95[0],
+                u.p.ci95[1],
+                u.c_v.ci95[0],
+                u.c_v.ci95[1],
+                u.c_theta.ci95[0],
+                u.c_theta.ci95[1]
             ));
         }
         s

@@ -314,6 +314,10 @@ enum Cmd {
         /// that no move falls.
         #[arg(long = "min-margin", default_value_t = 0.02, value_name = "METRES")]
         min_margin: f64,
+        /// Bootstrap resamples of the transitions for 95 % intervals of p, c_v and c_θ
+        /// (0: none).
+        #[arg(long, default_value_t = 200, value_name = "N")]
+        bootstrap: usize,
         /// The parameter file to write [default: results/calibration/boat-params.toml];
         /// calibration.csv and calibration.svg go beside it.
         #[arg(long, value_name = "FILE")]
@@ -1162,6 +1166,7 @@ fn main() -> ExitCode {
             transitions,
             seed,
             min_margin,
+            bootstrap,
             out,
             quiet,
         } => calibrate_cmd(&CalibrateArgs {
@@ -1173,6 +1178,7 @@ fn main() -> ExitCode {
                 transitions: *transitions,
                 seed: *seed,
                 min_margin: *min_margin,
+                bootstrap: *bootstrap,
             },
             out,
             quiet: *quiet,

@@ -177,3 +177,30 @@ fn against_physics_the_fit_reports_its_residuals() {
     let again = calibration::measure(&target, &d, &|| {}).unwrap();
     assert_eq!(m, again);
 }
+
+#[test]
+fn the_bootstrap_interval_holds_the_truth_and_shrinks_with_the_noise() {
+    let t = truth(1.6, 1.0, 0.7, 1.1, TurnConvention::Physical);
+    let noisy = synthetic(&t, 0.3, 0.6, 11);
+    let u = calibration::bootstrap(&noisy, &t, 200, 4).unwrap();
+    for (name, s, want) in [
+        ("p", u.p, 1.6),
+        ("c_v", u.c_v, 0.7),
+        ("c_theta", u.c_theta, 1.1),
+    ] {
+        assert!(
+            s.ci95[0] < want && want < s.ci95[1] && s.sd > 0.0,
+            "{name}: {s:?}"
+        );
+    }
+    let quiet = calibration::bootstrap(&synthetic(&t, 0.03, 0.06, 11), &t, 200, 4).unwrap();
+    assert!(quiet.c_v.sd < u.c_v.sd / 5.0, "{quiet:?} vs {u:?}");
+    let exact = calibration::bootstrap(&synthetic(&t, 1e-300, 1e-300, 1), &t, 50, 4).unwrap();
+    assert!(exact.c_v.ci95[1] - exact.c_v.ci95[0] < 1e-6, "{exact:?}");
+    assert_eq!(
+        calibration::bootstrap(&noisy, &t, 200, 4),
+        Some(u),
+        "reproducible"
+    );
+    assert_eq!(calibration::bootstrap(&noisy, &t, 0, 4), None);
+}
