@@ -14,7 +14,6 @@ use gaitlab::boat::BoatParams;
 use gaitlab::calibration;
 use gaitlab::comparison;
 use gaitlab::experiment::{learn_all, ExperimentFile};
-use gaitlab::physics::PhysicsModel;
 use gaitlab::urdf;
 use gaitlab::vetting::PhysicsTarget;
 
@@ -22,8 +21,6 @@ fn reality_gap(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/reality-gap.toml");
     let exp = ExperimentFile::load(&path).expect("experiments/reality-gap.toml loads");
     let (xml, label) = urdf::urdf_text_or_embedded(exp.urdf.as_deref()).expect("URDF");
-    let (robot, _) =
-        PhysicsModel::with_overrides(&xml, &label, &exp.set, exp.physics.clone()).expect("model");
     let target = PhysicsTarget {
         urdf_xml: &xml,
         urdf_label: &label,
@@ -35,14 +32,13 @@ fn reality_gap(c: &mut Criterion) {
     g.bench_function("calibration_240_transitions", |b| {
         b.iter(|| {
             black_box(
-                calibration::run(&robot, &target, &exp.boat, &exp.calibration, &|| {})
-                    .expect("calibrates"),
+                calibration::run(&target, &exp.boat, &exp.calibration, &|| {}).expect("calibrates"),
             )
         })
     });
     // The three arms' boats, as the comparison builds them.
     let (cal, _) =
-        calibration::run(&robot, &target, &exp.boat, &exp.calibration, &|| {}).expect("calibrates");
+        calibration::run(&target, &exp.boat, &exp.calibration, &|| {}).expect("calibrates");
     let boats: Vec<BoatParams> = exp
         .arms
         .iter()

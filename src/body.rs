@@ -15,6 +15,32 @@ pub struct Pose {
     pub theta: f64,
 }
 
+/// A body's motion from one pose to the next, in the frame of the first (the frame eqs
+/// 21–25 use): centimetres and degrees, as the boat's Δv and Δθ.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Displacement {
+    /// Along the first pose's heading, cm.
+    pub forward_cm: f64,
+    /// To its left, cm.
+    pub lateral_cm: f64,
+    /// Heading change, counter-clockwise positive, wrapped to [−180°, 180°].
+    pub rotation_deg: f64,
+}
+
+impl Pose {
+    /// The motion from `self` to `to`, in the frame of `self`.
+    pub fn displacement_to(&self, to: &Pose) -> Displacement {
+        let (s, c) = self.theta.sin_cos();
+        let (dx, dy) = (to.x - self.x, to.y - self.y);
+        let dtheta = to.theta - self.theta;
+        Displacement {
+            forward_cm: 100.0 * (c * dx + s * dy),
+            lateral_cm: 100.0 * (-s * dx + c * dy),
+            rotation_deg: dtheta.sin().atan2(dtheta.cos()).to_degrees(),
+        }
+    }
+}
+
 /// What a body reports after it executed a command (or after a reset).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Observation {
@@ -46,4 +72,29 @@ pub trait Body {
         command: &Command,
         rng: &mut dyn RngCore,
     ) -> Result<Observation, Self::Error>;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn displacement_is_in_the_first_pose_frame_and_wraps_the_heading() {
+        let from = Pose {
+            x: 1.0,
+            y: 2.0,
+            theta: std::f64::consts::FRAC_PI_2, // facing +y
+        };
+        let to = Pose {
+            x: 0.9,
+            y: 2.3,
+            theta: -3.0,
+        };
+        let d = from.displacement_to(&to);
+        assert!((d.forward_cm - 30.0).abs() < 1e-9, "{d:?}");
+        assert!((d.lateral_cm - 10.0).abs() < 1e-9, "{d:?}"); // −x is to the left
+                                                              // −3 − π/2 = −4.57 rad wraps to +1.71 rad.
+        let want = (-3.0 - std::f64::consts::FRAC_PI_2 + 2.0 * std::f64::consts::PI).to_degrees();
+        assert!((d.rotation_deg - want).abs() < 1e-9, "{d:?}");
+    }
 }

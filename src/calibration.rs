@@ -261,14 +261,12 @@ pub fn measure(
         let o = m.move_to(&t.to)?;
         let end = o.pose.unwrap_or_default();
         on_done();
-        let (s, c) = start.theta.sin_cos();
-        let (dx, dy) = (end.x - start.x, end.y - start.y);
-        let dtheta = end.theta - start.theta;
+        let d = start.displacement_to(&end);
         Ok(Measurement {
             transition: t.clone(),
-            dv_cm: 100.0 * (c * dx + s * dy),
-            lateral_cm: 100.0 * (-s * dx + c * dy),
-            dtheta_deg: dtheta.sin().atan2(dtheta.cos()).to_degrees(),
+            dv_cm: d.forward_cm,
+            lateral_cm: d.lateral_cm,
+            dtheta_deg: d.rotation_deg,
             fell: !o.stable || m.last_outcome().fell,
         })
     })
@@ -306,6 +304,15 @@ impl Sample {
         };
         (fl + fr, m)
     }
+}
+
+/// The samples the fit uses: every measurement that did not fall.
+fn fit_samples(measurements: &[Measurement]) -> Vec<Sample> {
+    measurements
+        .iter()
+        .filter(|m| !m.fell)
+        .map(|m| Sample::of(&m.transition.from, &m.transition.to, m.dv_cm, m.dtheta_deg))
+        .collect()
 }
 
 /// The least-squares fit.
@@ -502,11 +509,7 @@ pub fn bootstrap(
     resamples: usize,
     seed: u64,
 ) -> Option<Uncertainty> {
-    let samples: Vec<Sample> = measurements
-        .iter()
-        .filter(|m| !m.fell)
-        .map(|m| Sample::of(&m.transition.from, &m.transition.to, m.dv_cm, m.dtheta_deg))
-        .collect();
+    let samples = fit_samples(measurements);
     if resamples == 0 || samples.is_empty() {
         return None;
     }
@@ -574,12 +577,7 @@ fn group(name: &str, rows: &[&TransitionRow]) -> GroupResiduals {
 /// Fit the boat to the measurements. `base` gives q (the gauge), the turn convention and
 /// the fields calibration does not touch (min_margin, support, noise).
 pub fn calibrate(measurements: &[Measurement], base: &BoatParams) -> Calibration {
-    let samples: Vec<Sample> = measurements
-        .iter()
-        .filter(|m| !m.fell)
-        .map(|m| Sample::of(&m.transition.from, &m.transition.to, m.dv_cm, m.dtheta_deg))
-        .collect();
-    let fit = fit(&samples, base.q, base.turn);
+    let fit = fit(&fit_samples(measurements), base.q, base.turn);
     let params = BoatParams {
         p: fit.p,
         q: fit.q,
@@ -691,10 +689,10 @@ pub enum CalibrationError {
     Plot(#[from] PlotError),
 }
 
-/// Design, measure on `target` and fit, from the `base` parameters (see [`calibrate`]);
+/// Design (on the robot `target` describes), measure on `target` and fit, from the `base`
+/// parameters (see [`calibrate`]);
 /// returns the calibration with the record of what was measured.
 pub fn run(
-    robot: &RobotSpec,
     target: &PhysicsTarget,
     base: &BoatParams,
     settings: &DesignSettings,
@@ -703,8 +701,10 @@ pub fn run(
     settings
         .validate()
         .map_err(|message| PhysicsError::Params { message })?;
-    let physics = target.model()?.params().clone();
-    let transitions = design(robot, settings);
+    // The design's stability filter uses the robot measured, overrides included.
+    let (robot, model) = target.robot_and_model()?;
+    let physics = model.params().clone();
+    let transitions = design(&robot, settings);
     let measured = measure(target, &transitions, on_done)?;
     let mut c = calibrate(&measured, base);
     c.uncertainty = bootstrap(&measured, base, settings.bootstrap, settings.seed);

@@ -162,14 +162,13 @@ pub fn run(
             overrides: &exp.set,
             physics: &exp.physics,
         };
-        let (robot, _) = crate::physics::PhysicsModel::with_overrides(
-            &xml,
-            &label,
-            &exp.set,
-            exp.physics.clone(),
-        )?;
-        (progress.on_arm)("calibrating the boat on physics", 0);
-        let (c, record) = calibration::run(&robot, &target, &exp.boat, &exp.calibration, &|| {})?;
+        (progress.on_arm)(
+            "calibrating the boat on physics",
+            exp.calibration.transitions as u64,
+        );
+        // One tick per transition measured, on the episode counter of the bar.
+        let (c, record) =
+            calibration::run(&target, &exp.boat, &exp.calibration, progress.on_episode)?;
         calibration::write(
             &out.join("calibration").join("boat-params.toml"),
             &c,
@@ -297,16 +296,7 @@ impl Comparison {
             for run in &a.result.runs {
                 let t = a.result.transfers.iter().find(|t| t.seed == run.seed);
                 let f = t.and_then(|t| t.report.trials.first());
-                let fam = a
-                    .result
-                    .family
-                    .iter()
-                    .filter(|m| {
-                        m.transfers
-                            .iter()
-                            .any(|x| x.seed == run.seed && x.transferred())
-                    })
-                    .count();
+                let fam = a.result.family_transfers_of(run.seed);
                 s.push_str(&format!(
                     "| {} | {} | {} | {} | {} | {} | {} | {} of {} |\n",
                     run.seed,

@@ -753,7 +753,7 @@ impl ExperimentResult {
     }
 
     /// Robots of the family the rule set of `seed` transferred to.
-    fn family_transfers_of(&self, seed: u64) -> usize {
+    pub fn family_transfers_of(&self, seed: u64) -> usize {
         self.family
             .iter()
             .filter(|f| {

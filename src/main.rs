@@ -543,8 +543,6 @@ fn calibrate_cmd(a: &CalibrateArgs) -> Result<()> {
         None => BoatParams::default(),
     };
     let (xml, label) = urdf::urdf_text_or_embedded(a.urdf.as_deref())?;
-    // The design's stability filter uses the robot being measured, overrides included.
-    let (robot, _) = PhysicsModel::with_overrides(&xml, &label, &overrides, physics.clone())?;
     let target = PhysicsTarget {
         urdf_xml: &xml,
         urdf_label: &label,
@@ -559,7 +557,7 @@ fn calibrate_cmd(a: &CalibrateArgs) -> Result<()> {
     let pb = progress(a.settings.transitions as u64, a.quiet, "transitions");
     pb.set_message("calibrating the boat on physics");
     let started = std::time::Instant::now();
-    let (c, record) = calibration::run(&robot, &target, &base, &a.settings, &|| pb.inc(1))?;
+    let (c, record) = calibration::run(&target, &base, &a.settings, &|| pb.inc(1))?;
     pb.finish_and_clear();
     calibration::write(&out, &c, record)?;
     say!("{}", c.markdown().trim_end());

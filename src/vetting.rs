@@ -109,13 +109,17 @@ pub struct PhysicsTarget<'a> {
 impl PhysicsTarget<'_> {
     /// Build the physics model (checks the URDF, the overrides and the parameters).
     pub fn model(&self) -> Result<PhysicsModel, PhysicsError> {
-        Ok(PhysicsModel::with_overrides(
+        Ok(self.robot_and_model()?.1)
+    }
+
+    /// The robot spec of the overridden robot, with its physics model.
+    pub fn robot_and_model(&self) -> Result<(crate::robot::RobotSpec, PhysicsModel), PhysicsError> {
+        PhysicsModel::with_overrides(
             self.urdf_xml,
             self.urdf_label,
             self.overrides,
             self.physics.clone(),
-        )?
-        .1)
+        )
     }
 }
 
@@ -286,17 +290,12 @@ fn prediction_sums(steps: &[VetStep], task: &TaskParams, boat: &BoatParams) -> P
         };
         if s.observation.stable {
             let m = crate::boat::motion(&prev_cmd, &s.record.command, boat);
-            let (sn, cs) = prev.theta.sin_cos();
-            let (dx, dy) = (now.x - prev.x, now.y - prev.y);
-            let dv = 100.0 * (cs * dx + sn * dy);
-            let lat = 100.0 * (-sn * dx + cs * dy);
-            let dt = now.theta - prev.theta;
-            let dt = dt.sin().atan2(dt.cos()).to_degrees();
-            let (ev, et) = (m.dv_cm - dv, m.dtheta_deg - dt);
+            let d = prev.displacement_to(&now);
+            let (ev, et) = (m.dv_cm - d.forward_cm, m.dtheta_deg - d.rotation_deg);
             acc.n += 1;
             acc.sq_v += ev * ev;
             acc.sq_t += et * et;
-            acc.sq_lat += lat * lat;
+            acc.sq_lat += d.lateral_cm * d.lateral_cm;
             acc.sum_v += ev;
             acc.sum_t += et;
             prev_cmd = s.record.command;

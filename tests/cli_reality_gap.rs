@@ -113,16 +113,18 @@ fn bad_calibration_input_is_named_and_writes_nothing() {
     let bad = write(dir.path(), "bad.toml", "[boat]\nc_v = \"fast\"\n");
     let o = gaitlab(&["calibrate", "--boat-params", s(&bad), "--out", s(&bp)]);
     assert_error(&o, &["bad.toml", "c_v"]);
-    let o = gaitlab(&[
-        "learn",
-        "--seed",
-        "1",
-        "--out",
-        s(&out),
-        "--boat-params",
-        s(&bad),
-    ]);
-    assert_error(&o, &["bad.toml", "c_v"]);
+    let learn = |params: &Path| {
+        gaitlab(&[
+            "learn",
+            "--seed",
+            "1",
+            "--out",
+            s(&out),
+            "--boat-params",
+            s(params),
+        ])
+    };
+    assert_error(&learn(&bad), &["bad.toml", "c_v"]);
     let noisy = write(dir.path(), "noisy.toml", "[boat.noise]\ndv_sd_cm = -1\n");
     let exp = write(dir.path(), "e.toml", "");
     let o = gaitlab(&[
@@ -134,16 +136,7 @@ fn bad_calibration_input_is_named_and_writes_nothing() {
         s(&noisy),
     ]);
     assert_error(&o, &["noisy.toml", "boat.noise.dv_sd_cm"]);
-    let o = gaitlab(&[
-        "learn",
-        "--seed",
-        "1",
-        "--out",
-        s(&out),
-        "--boat-params",
-        s(&noisy),
-    ]);
-    assert_error(&o, &["noisy.toml", "boat.noise.dv_sd_cm"]);
+    assert_error(&learn(&noisy), &["noisy.toml", "boat.noise.dv_sd_cm"]);
     assert!(!out.exists(), "nothing written");
 }
 
