@@ -262,9 +262,11 @@ enum Cmd {
     },
     /// Run an experiment file: one learning run per seed on the boat model (the paper: 10
     /// seeds x 90 episodes), then each learned rule set vetted on the physics model (the
-    /// transfer table; paper: 7 of 10 ran the real robot), and an optional sweep of one
-    /// model parameter. Prints the table; writes summary.csv, summary.md, every run's
-    /// outputs in seed-<n>/ and its vetting in seed-<n>/vet/.
+    /// transfer table; paper: 7 of 10 ran the real robot), an optional sweep of one model
+    /// parameter and an optional family of perturbed robots. Prints the table; writes
+    /// summary.csv, summary.md, every run's outputs in seed-<n>/ and its vetting in
+    /// seed-<n>/vet/. With [[arm]] tables (experiments/reality-gap.toml) it does all of
+    /// this once per boat model, in <arm>/, and writes comparison.md, .csv and .svg.
     Experiment {
         /// The experiment file, e.g. experiments/paper.toml.
         file: PathBuf,
