@@ -10,7 +10,10 @@ use serde::Serialize;
 
 use crate::boat::BoatParams;
 use crate::calibration::{self, Calibration};
-use crate::experiment::{self, ExperimentError, ExperimentFile, ExperimentResult, Progress};
+use crate::experiment::{
+    self, mean_falls, median_steps_to_goal, ExperimentError, ExperimentFile, ExperimentResult,
+    Progress,
+};
 use crate::files;
 use crate::learning::median;
 use crate::outputs::{self, OutputError};
@@ -70,18 +73,6 @@ pub struct ComparisonRow {
     pub nominal_seeds: String,
 }
 
-fn median_steps(trials: &[&TrialReport]) -> Option<f64> {
-    let mut v: Vec<f64> = trials
-        .iter()
-        .filter_map(|t| t.steps_to_goal.map(|s| s as f64))
-        .collect();
-    (!v.is_empty()).then(|| median(&mut v))
-}
-
-fn mean_falls(trials: &[&TrialReport]) -> f64 {
-    trials.iter().map(|t| t.falls as f64).sum::<f64>() / trials.len().max(1) as f64
-}
-
 fn median_abs_drift(trials: &[&TrialReport]) -> f64 {
     let mut v: Vec<f64> = trials.iter().map(|t| t.heading_drift_deg.abs()).collect();
     median(&mut v)
@@ -108,8 +99,8 @@ impl ArmResult {
             family_transferred: ft,
             family_reached_goal: fr,
             family_pairs: fnn,
-            nominal_median_steps_to_goal: median_steps(&nominal),
-            family_median_steps_to_goal: median_steps(&family),
+            nominal_median_steps_to_goal: median_steps_to_goal(&nominal),
+            family_median_steps_to_goal: median_steps_to_goal(&family),
             nominal_mean_falls: mean_falls(&nominal),
             family_mean_falls: mean_falls(&family),
             nominal_median_abs_drift_deg: median_abs_drift(&nominal),

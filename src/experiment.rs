@@ -709,13 +709,22 @@ fn vet_family(
     Ok(out)
 }
 
-fn sweep_row(parameter: &str, value: f64, vetted: &[Transfer]) -> SweepRow {
-    let trials: Vec<&TrialReport> = vetted.iter().flat_map(|v| &v.report.trials).collect();
+/// Median commands to the goal of the trials that reached it (`None` if none did).
+pub fn median_steps_to_goal(trials: &[&TrialReport]) -> Option<f64> {
     let mut steps: Vec<f64> = trials
         .iter()
         .filter_map(|t| t.steps_to_goal.map(|s| s as f64))
         .collect();
-    let median = (!steps.is_empty()).then(|| crate::learning::median(&mut steps));
+    (!steps.is_empty()).then(|| crate::learning::median(&mut steps))
+}
+
+/// Mean falls per trial (0 for no trials).
+pub fn mean_falls(trials: &[&TrialReport]) -> f64 {
+    trials.iter().map(|t| t.falls as f64).sum::<f64>() / trials.len().max(1) as f64
+}
+
+fn sweep_row(parameter: &str, value: f64, vetted: &[Transfer]) -> SweepRow {
+    let trials: Vec<&TrialReport> = vetted.iter().flat_map(|v| &v.report.trials).collect();
     SweepRow {
         parameter: parameter.into(),
         value,
@@ -725,8 +734,8 @@ fn sweep_row(parameter: &str, value: f64, vetted: &[Transfer]) -> SweepRow {
             .filter(|v| v.first().is_some_and(|t| t.reached_goal))
             .count(),
         total: vetted.len(),
-        mean_falls: trials.iter().map(|t| t.falls as f64).sum::<f64>() / trials.len().max(1) as f64,
-        median_steps_to_goal: median,
+        mean_falls: mean_falls(&trials),
+        median_steps_to_goal: median_steps_to_goal(&trials),
     }
 }
 
