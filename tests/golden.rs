@@ -1,0 +1,247 @@
+//! The golden manifest: SHA-256 of every file the main commands write, so that a change
+//! meant to keep outputs identical (a refactor) is checked byte for byte.
+//!
+//! The commands run in a fresh directory with relative paths (reports record the paths
+//! they were given). `GAITLAB_BLESS=1 cargo test --release --test golden` rewrites
+//! `tests/golden/manifest.sha256`; a change that alters outputs on purpose does that in
+//! the same commit and says why.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use sha2::{Digest, Sha256};
+
+const MANIFEST: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/golden/manifest.sha256");
+
+fn sha256_hex(bytes: &[u8]) -> String {
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// Run the binary in `cwd`; returns its stdout, after checking the exit code.
+fn run(cwd: &Path, args: &[&str], code: i32) -> Vec<u8> {
+    let o = Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+        .current_dir(cwd)
+        .args(args)
+        .output()
+        .expect("the binary runs");
+    assert_eq!(
+        o.status.code(),
+        Some(code),
+        "gaitlab {args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o.stdout
+}
+
+/// Every file under `dir`, by its path relative to `root` (with `/`), and its hash.
+fn hash_tree(root: &Path, dir: &Path, out: &mut BTreeMap<String, String>) {
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    entries.sort();
+    for p in entries {
+        if p.is_dir() {
+            hash_tree(root, &p, out);
+        } else {
+            let rel = p
+                .strip_prefix(root)
+                .unwrap()
+                .to_string_lossy()
+                .replace('\\', "/");
+            let mut bytes = std::fs::read(&p).unwrap();
+            if rel.ends_with("run.csv") {
+                bytes = without_wall_time(&bytes);
+            }
+            out.insert(rel, sha256_hex(&bytes));
+        }
+    }
+}
+
+/// A deploy log with its `duration_ms` column (wall time of each move, the one output
+/// that is measured rather than computed) removed.
+fn without_wall_time(csv: &[u8]) -> Vec<u8> {
+    let text = String::from_utf8_lossy(csv);
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let col = header
+        .iter()
+        .position(|h| *h == "duration_ms")
+        .expect("run.csv has duration_ms");
+    let keep = |l: &str| {
+        l.split(',')
+            .enumerate()
+            .filter(|(i, _)| *i != col)
+            .map(|(_, f)| f)
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    let mut out = keep(&header.join(","));
+    for l in lines {
+        out.push('\n');
+        out.push_str(&keep(l));
+    }
+    out.into_bytes()
+}
+
+#[test]
+fn every_output_matches_the_golden_manifest() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    std::fs::copy(root.join("experiments/paper.toml"), d.join("paper.toml")).unwrap();
+    std::fs::copy(
+        root.join("tests/golden/reality-gap-small.toml"),
+        d.join("reality-gap-small.toml"),
+    )
+    .unwrap();
+    let mut hashes = BTreeMap::new();
+    let mut stdout = |name: &str, bytes: Vec<u8>| {
+        hashes.insert(format!("stdout/{name}"), sha256_hex(&bytes));
+    };
+
+    run(
+        d,
+        &["experiment", "paper.toml", "--out", "out/paper", "--quiet"],
+        0,
+    );
+    run(
+        d,
+        &[
+            "experiment",
+            "reality-gap-small.toml",
+            "--out",
+            "out/reality-gap-small",
+            "--quiet",
+        ],
+        0,
+    );
+    run(
+        d,
+        &[
+            "calibrate",
+            "--out",
+            "out/calibration/boat-params.toml",
+            "--quiet",
+        ],
+        0,
+    );
+    run(
+        d,
+        &[
+            "stability",
+            "--physics",
+            "--samples",
+            "400",
+            "--out",
+            "out/stability",
+            "--quiet",
+        ],
+        0,
+    );
+    stdout("stability.txt", run(d, &["stability"], 0));
+    // The rule set that transfers passes (exit 0); one that falls fails (exit 2).
+    run(
+        d,
+        &[
+            "vet",
+            "--rules",
+            "out/paper/seed-4/rules.json",
+            "--out",
+            "out/vet-4",
+            "--quiet",
+        ],
+        0,
+    );
+    run(
+        d,
+        &[
+            "vet",
+            "--rules",
+            "out/paper/seed-1/rules.json",
+            "--frozen",
+            "--trials",
+            "2",
+            "--out",
+            "out/vet-1",
+            "--quiet",
+        ],
+        2,
+    );
+    stdout(
+        "deploy-dry-run.txt",
+        run(
+            d,
+            &[
+                "deploy",
+                "--dry-run",
+                "--rules",
+                "out/paper/seed-4/rules.json",
+                "--report",
+                "out/paper/seed-4/vet/vetting.json",
+                "--commands",
+                "30",
+                "--out",
+                "out/deploy",
+            ],
+            0,
+        ),
+    );
+    std::fs::write(
+        d.join("gait.txt"),
+        "11111111\n22222222\n11112222\n22221111\n",
+    )
+    .unwrap();
+    stdout("boat.txt", run(d, &["boat", "--commands", "gait.txt"], 0));
+    run(
+        d,
+        &[
+            "trial",
+            "--rules",
+            "out/paper/seed-2/rules.json",
+            "--out",
+            "out/trial-2",
+        ],
+        0,
+    );
+    hash_tree(&d.join("out"), &d.join("out"), &mut hashes);
+
+    let text: String = hashes
+        .iter()
+        .map(|(path, h)| format!("{h}  {path}\n"))
+        .collect();
+    if std::env::var_os("GAITLAB_BLESS").is_some() {
+        std::fs::write(MANIFEST, &text).unwrap();
+        return;
+    }
+    let golden = std::fs::read_to_string(MANIFEST).expect("tests/golden/manifest.sha256");
+    let want: BTreeMap<&str, &str> = golden
+        .lines()
+        .filter_map(|l| l.split_once("  ").map(|(h, p)| (p, h)))
+        .collect();
+    let mut wrong = Vec::new();
+    for (path, h) in &hashes {
+        match want.get(path.as_str()) {
+            Some(w) if w == h => {}
+            Some(_) => wrong.push(format!("changed: {path}")),
+            None => wrong.push(format!("new: {path}")),
+        }
+    }
+    for path in want.keys() {
+        if !hashes.contains_key(*path) {
+            wrong.push(format!("missing: {path}"));
+        }
+    }
+    assert!(
+        wrong.is_empty(),
+        "{} of {} outputs differ from tests/golden/manifest.sha256 \
+         (GAITLAB_BLESS=1 rewrites it when the change is meant):\n{}",
+        wrong.len(),
+        hashes.len(),
+        wrong.join("\n")
+    );
+}
