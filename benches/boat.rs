@@ -5,11 +5,11 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
-use gaitlab::action::Command;
-use gaitlab::boat::{BoatModel, BoatParams};
-use gaitlab::body::Pose;
-use gaitlab::robot::RobotSpec;
-use gaitlab::stability::command_margin;
+use gaitlab_boat::boat::{BoatModel, BoatParams};
+use gaitlab_core::action::Command;
+use gaitlab_core::body::Pose;
+use gaitlab_core::robot::RobotSpec;
+use gaitlab_core::stability::command_margin;
 
 fn boat(c: &mut Criterion) {
     let robot = RobotSpec::oct1b();

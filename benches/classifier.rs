@@ -9,9 +9,9 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use gaitlab::action::Command;
-use gaitlab::classifier::{ClassifierParams, ClassifierSystem, SensorVec};
-use gaitlab::task::Event;
+use gaitlab_core::action::Command;
+use gaitlab_core::task::Event;
+use gaitlab_lcs::classifier::{ClassifierParams, ClassifierSystem, SensorVec};
 
 fn random_command(rng: &mut ChaCha8Rng) -> Command {
     Command::from_index(rng.random_range(0..65_536)).unwrap()

@@ -6,8 +6,8 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
-use gaitlab::dynamixel::x_series::GOAL_POSITION;
-use gaitlab::dynamixel::{
+use dynamixel_p2::x_series::GOAL_POSITION;
+use dynamixel_p2::{
     Decoder, Instruction, InstructionPacket, StatusError, StatusPacket, BROADCAST_ID,
 };
 

@@ -28,14 +28,15 @@ use criterion::{criterion_group, criterion_main, BatchSize, Criterion, SamplingM
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use gaitlab::action::Command;
-use gaitlab::body::{Body, Pose};
-use gaitlab::experiment::{learn_all, parallel_map, ExperimentFile};
-use gaitlab::learning::{summarize, LearningRun};
-use gaitlab::physics::{PhysicsModel, PhysicsParams};
-use gaitlab::robot::{RobotSpec, EMBEDDED_URDF_LABEL, OCT1B_URDF};
-use gaitlab::ruleset::RuleSetFile;
-use gaitlab::vetting::{vet, PhysicsTarget, VetMode, VetSettings, Vetting};
+use gaitlab_core::action::Command;
+use gaitlab_core::body::{Body, Pose};
+use gaitlab_core::robot::{RobotSpec, EMBEDDED_URDF_LABEL, OCT1B_URDF};
+use gaitlab_lab::experiment::{learn_all, parallel_map, ExperimentFile};
+use gaitlab_lab::learning::{summarize, LearningRun};
+use gaitlab_lab::ruleset::RuleSetFile;
+use gaitlab_lab::vetting::{vet, PhysicsTarget, VetSettings, Vetting};
+use gaitlab_lcs::episode::Mode;
+use gaitlab_physics::physics::{PhysicsModel, PhysicsParams};
 
 /// Raw steps per iteration of the step benchmark.
 const STEPS: usize = 100;
@@ -166,11 +167,11 @@ fn vetting(c: &mut Criterion) {
     let max_steps = exp.task.max_steps;
     assert_eq!(max_steps, 500);
     let learning = VetSettings {
-        mode: VetMode::Learning,
+        mode: Mode::Learning,
         ..VetSettings::default()
     };
     let frozen = VetSettings {
-        mode: VetMode::Frozen,
+        mode: Mode::Frozen,
         ..VetSettings::default()
     };
 

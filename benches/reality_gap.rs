@@ -10,12 +10,12 @@ use std::path::Path;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
-use gaitlab::boat::BoatParams;
-use gaitlab::calibration;
-use gaitlab::comparison;
-use gaitlab::experiment::{learn_all, ExperimentFile};
-use gaitlab::urdf;
-use gaitlab::vetting::PhysicsTarget;
+use gaitlab_boat::boat::BoatParams;
+use gaitlab_core::urdf;
+use gaitlab_lab::calibration;
+use gaitlab_lab::comparison;
+use gaitlab_lab::experiment::{learn_all, ExperimentFile};
+use gaitlab_lab::vetting::PhysicsTarget;
 
 fn reality_gap(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/reality-gap.toml");

@@ -14,14 +14,14 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use gaitlab::action::Command;
-use gaitlab::boat::{BoatModel, BoatParams};
-use gaitlab::body::Body;
-use gaitlab::hardware::HardwareMap;
-use gaitlab::robot::RobotSpec;
-use gaitlab::serial_robot::{LoopbackLink, SerialRobot};
-use gaitlab::virtual_robot::{Background, Faults, SerialLink};
-use gaitlab::virtual_servos::VirtualServos;
+use gaitlab_boat::boat::{BoatModel, BoatParams};
+use gaitlab_core::action::Command;
+use gaitlab_core::body::Body;
+use gaitlab_core::robot::RobotSpec;
+use gaitlab_servo::hardware::HardwareMap;
+use gaitlab_servo::serial_robot::{LoopbackLink, SerialRobot};
+use gaitlab_servo::virtual_robot::{Background, Faults, SerialLink};
+use gaitlab_servo::virtual_servos::VirtualServos;
 
 /// Two stable tetrapod stances, alternated so that every cycle moves every leg.
 const STANCES: [&str; 2] = ["13133131", "31311313"];

@@ -8,31 +8,31 @@ use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use gaitlab::action::Command;
-use gaitlab::boat::{BoatModel, BoatParams, TurnConvention};
-use gaitlab::boat_params;
-use gaitlab::body::{Body, Pose};
-use gaitlab::calibration;
-use gaitlab::comparison;
-use gaitlab::crosscheck;
-use gaitlab::episode::Mode;
-use gaitlab::experiment::{self, ExperimentFile};
-use gaitlab::files;
-use gaitlab::hardware::{self, HardwareMap};
-use gaitlab::learning::learn;
-use gaitlab::outputs;
-use gaitlab::overrides::{self, Overrides};
-use gaitlab::physics::{PhysicsModel, PhysicsParams};
-use gaitlab::plot;
-use gaitlab::robot::{RobotSpec, EMBEDDED_URDF_LABEL};
-use gaitlab::ruleset::RuleSetFile;
-use gaitlab::serial_robot::{LoopbackLink, SerialRobot};
-use gaitlab::stability;
-use gaitlab::trial;
-use gaitlab::urdf;
-use gaitlab::vetting::{self, PhysicsTarget, VetMode, VetReport, VetSettings};
-use gaitlab::virtual_robot::{self, Faults, Pty, SerialLink};
-use gaitlab::virtual_servos::VirtualServos;
+use gaitlab_boat::boat::{BoatModel, BoatParams, TurnConvention};
+use gaitlab_core::action::Command;
+use gaitlab_core::body::{Body, Pose};
+use gaitlab_core::robot::{RobotSpec, EMBEDDED_URDF_LABEL};
+use gaitlab_core::stability;
+use gaitlab_core::urdf;
+use gaitlab_lab::boat_params;
+use gaitlab_lab::calibration;
+use gaitlab_lab::comparison;
+use gaitlab_lab::crosscheck;
+use gaitlab_lab::experiment::{self, ExperimentFile};
+use gaitlab_lab::files;
+use gaitlab_lab::learning::learn;
+use gaitlab_lab::outputs;
+use gaitlab_lab::ruleset::RuleSetFile;
+use gaitlab_lab::trial;
+use gaitlab_lab::vetting::{self, PhysicsTarget, VetReport, VetSettings};
+use gaitlab_lcs::episode::Mode;
+use gaitlab_physics::overrides::{self, Overrides};
+use gaitlab_physics::physics::{PhysicsModel, PhysicsParams};
+use gaitlab_plot::plot;
+use gaitlab_servo::hardware::{self, HardwareMap};
+use gaitlab_servo::serial_robot::{LoopbackLink, SerialRobot};
+use gaitlab_servo::virtual_robot::{self, Faults, Pty, SerialLink};
+use gaitlab_servo::virtual_servos::VirtualServos;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
@@ -60,8 +60,8 @@ enum Cmd {
         commands: PathBuf,
         /// Sign of the turning moment: `physical` (M = F^r - F^l, the way the physics
         /// model turns) or `paper` (eq 20 as printed, M = F^l - F^r).
-        #[arg(long, value_enum, default_value_t = TurnConvention::Physical)]
-        turn: TurnConvention,
+        #[arg(long, value_enum, default_value_t = TurnArg::Physical)]
+        turn: TurnArg,
         /// Robot description for the stability check [default: the embedded
         /// models/oct1b.urdf].
         #[arg(long, value_name = "FILE")]
@@ -328,6 +328,17 @@ enum Cmd {
         #[arg(long)]
         quiet: bool,
     },
+}
+
+/// `--turn` of `boat`: which way a positive moment turns the body.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum TurnArg {
+    /// Eq (20) as printed, M = F^l − F^r, positive M turns left (reproduces Examples 2–4
+    /// literally, although left legs pushing forward physically turn the body right).
+    Paper,
+    /// M = F^r − F^l: the side that pushes harder turns the body toward the other side.
+    /// The default: the rapier model of OCT1-b turns this way (docs/physics.md).
+    Physical,
 }
 
 /// `--body` of `virtual-robot`.
@@ -828,11 +839,7 @@ fn vet_cmd(
     let settings = VetSettings {
         enabled: true,
         trials,
-        mode: if frozen {
-            VetMode::Frozen
-        } else {
-            VetMode::Learning
-        },
+        mode: if frozen { Mode::Frozen } else { Mode::Learning },
         seed,
     };
     let total = (trials * file.params.task.max_steps) as u64;
@@ -929,7 +936,7 @@ fn virtual_robot_cmd(a: VirtualRobotArgs) -> Result<()> {
         BodyArg::Physics => {
             let body = PhysicsModel::new(
                 &robot,
-                gaitlab::robot::OCT1B_URDF,
+                gaitlab_core::robot::OCT1B_URDF,
                 EMBEDDED_URDF_LABEL,
                 PhysicsParams::default(),
             )?;
@@ -963,7 +970,7 @@ struct DeployArgs<'a> {
 }
 
 fn deploy_cmd(a: DeployArgs) -> Result<()> {
-    use gaitlab::deploy;
+    use gaitlab_lab::deploy;
     use rand::SeedableRng;
     if a.commands == 0 {
         bail!("--commands must be at least 1");
@@ -1034,7 +1041,7 @@ fn deploy_cmd(a: DeployArgs) -> Result<()> {
     };
     let record = deploy::DeployRecord {
         rules: rules_label,
-        rules_sha256: gaitlab::vetting::sha256_hex(&bytes),
+        rules_sha256: gaitlab_lab::vetting::sha256_hex(&bytes),
         report: a.report.as_ref().map(|p| p.display().to_string()),
         forced_unvetted: a.force_unvetted,
         port: if a.dry_run {
@@ -1083,19 +1090,26 @@ fn deploy_cmd(a: DeployArgs) -> Result<()> {
 
 /// Run the episode on the robot; returns its cycles, the retries and why it stopped
 /// early. The robot is dropped (torque off) before this returns.
-fn run_robot<L: gaitlab::serial_robot::Link>(
+fn run_robot<L: gaitlab_servo::serial_robot::Link>(
     robot: SerialRobot<L>,
     stop: &Arc<AtomicBool>,
-    system: &mut gaitlab::classifier::ClassifierSystem,
-    task: &gaitlab::task::TaskParams,
+    system: &mut gaitlab_lcs::classifier::ClassifierSystem,
+    task: &gaitlab_core::task::TaskParams,
     rng: &mut rand_chacha::ChaCha8Rng,
-) -> (Vec<gaitlab::serial_robot::Cycle>, u32, Option<String>) {
-    let mut body = gaitlab::deploy::Interruptible {
+) -> (Vec<gaitlab_servo::serial_robot::Cycle>, u32, Option<String>) {
+    let mut body = gaitlab_lab::deploy::Interruptible {
         body: robot,
         stop: stop.clone(),
     };
-    let r =
-        gaitlab::episode::run_episode(1, system, &mut body, task, Mode::Frozen, rng, &mut |_| {});
+    let r = gaitlab_lcs::episode::run_episode(
+        1,
+        system,
+        &mut body,
+        task,
+        Mode::Frozen,
+        rng,
+        &mut |_| {},
+    );
     let cycles = body.body.cycles().to_vec();
     let retries = body.body.retries_used();
     drop(body);
@@ -1109,7 +1123,14 @@ fn main() -> ExitCode {
             commands,
             turn,
             urdf,
-        } => boat(commands, *turn, urdf),
+        } => boat(
+            commands,
+            match turn {
+                TurnArg::Physical => TurnConvention::Physical,
+                TurnArg::Paper => TurnConvention::Paper,
+            },
+            urdf,
+        ),
         Cmd::Stability {
             urdf,
             min_margin,

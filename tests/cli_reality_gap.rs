@@ -8,8 +8,8 @@ use common::*;
 use std::path::Path;
 use std::process::Output;
 
-use gaitlab::boat_params::BoatParamsFile;
-use gaitlab::experiment::ExperimentFile;
+use gaitlab_lab::boat_params::BoatParamsFile;
+use gaitlab_lab::experiment::ExperimentFile;
 
 fn calibrate(out: &Path) -> Output {
     gaitlab(&[

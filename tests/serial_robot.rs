@@ -6,14 +6,14 @@
 use std::path::Path;
 use std::sync::{Arc, Mutex};
 
-use gaitlab::action::Command;
-use gaitlab::boat::{BoatModel, BoatParams};
-use gaitlab::body::{Body, Pose};
-use gaitlab::episode::{run_episode, Mode};
-use gaitlab::hardware::HardwareMap;
-use gaitlab::robot::RobotSpec;
-use gaitlab::serial_robot::{LoopbackLink, SerialError, SerialRobot};
-use gaitlab::virtual_servos::VirtualServos;
+use gaitlab_boat::boat::{BoatModel, BoatParams};
+use gaitlab_core::action::Command;
+use gaitlab_core::body::{Body, Pose};
+use gaitlab_core::robot::RobotSpec;
+use gaitlab_lcs::episode::{run_episode, Mode};
+use gaitlab_servo::hardware::HardwareMap;
+use gaitlab_servo::serial_robot::{LoopbackLink, SerialError, SerialRobot};
+use gaitlab_servo::virtual_servos::VirtualServos;
 use rand::SeedableRng;
 
 type Servos = Arc<Mutex<VirtualServos<BoatModel>>>;
@@ -73,15 +73,15 @@ fn commands_reach_the_servos_and_the_angles_come_back() {
 fn the_episode_loop_drives_the_robot_frozen_without_a_pose() {
     let map = map_from(&shipped());
     let (mut r, servos) = robot_on(&map);
-    let file = gaitlab::learning::learn(
+    let file = gaitlab_lab::learning::learn(
         &RobotSpec::oct1b(),
-        &gaitlab::learning::LearningParams::default(),
+        &gaitlab_lab::learning::LearningParams::default(),
         4,
         10,
         &mut |_| {},
     );
     let mut system = file.system;
-    let task = gaitlab::task::TaskParams {
+    let task = gaitlab_core::task::TaskParams {
         max_steps: 12,
         ..Default::default()
     };

@@ -4,7 +4,7 @@
 
 #![no_main]
 
-use gaitlab::dynamixel::{Decoder, Packet, MAX_LEN};
+use dynamixel_p2::{Decoder, Packet, MAX_LEN};
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {

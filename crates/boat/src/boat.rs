@@ -1,0 +1,695 @@
+//! The paper's minimal simulation model, the "virtual boat" (§4, eqs 16–25).
+//!
+//! Legs that stay in contact or push/pull while in contact (transitions 1→1, 2→2, 1→2,
+//! 2→1) make forces; legs in the air or in transition (code 3 or 4 at t or t+1) are
+//! ignored. Each side's forces combine Coulomb-like (eq 18); the sides make a propulsion
+//! force F and a moment M (eqs 19–20), and the body moves like a rowing boat (eqs 21–25).
+//! Δv is in centimetres and Δθ in degrees (DESIGN.md §4); the pose is in metres/radians.
+
+use rand::{RngCore, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::noise::BoatNoise;
+use gaitlab_core::action::{Command, Leg, LegAction, N_LEGS};
+use gaitlab_core::body::{Body, Observation, Pose};
+use gaitlab_core::robot::RobotSpec;
+use gaitlab_core::stability::{is_stable, MarginTable};
+
+/// Which way a positive moment turns the body.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum TurnConvention {
+    /// Eq (20) as printed, M = F^l − F^r, positive M turns left (reproduces Examples 2–4
+    /// literally, although left legs pushing forward physically turn the body right).
+    Paper,
+    /// M = F^r − F^l: the side that pushes harder turns the body toward the other side.
+    /// The default: the rapier model of OCT1-b turns this way (docs/physics.md).
+    #[default]
+    Physical,
+}
+
+/// Which support the static stability test uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Support {
+    /// The paper's test: the configuration reached, with the feet of codes 1–2.
+    #[default]
+    Final,
+    /// Also the move itself: while the servos move, a leg that lifts leaves the ground at
+    /// once and a leg that lands touches it only at the end, so only the legs down both
+    /// before and after carry the body. The centre of mass must lie inside their polygon
+    /// at the start and at the end of the move. (Not in the paper; the physics model
+    /// shows that most falls of boat-learned gaits happen in such moves, docs/physics.md.)
+    Transition,
+}
+
+/// Parameters of the boat model (paper §4). Defaults: the paper's "rubber foot on the
+/// linoleum" values.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BoatParams {
+    /// p > 0: elementary propulsion force of a leg moving in contact (eq 16). Default 2.0.
+    pub p: f64,
+    /// q > 0: elementary resisting force of a fixed leg in contact (eq 17). Default 1.0.
+    pub q: f64,
+    /// c_v: linear compliance, cm per force unit (eq 21). Default 0.5.
+    pub c_v: f64,
+    /// c_θ: rotational compliance, degrees per force unit (eq 22). Default 0.87.
+    pub c_theta: f64,
+    /// Sign of the moment (eq 20). Default `physical`, the way the physics model of
+    /// OCT1-b turns (docs/physics.md); `paper` reproduces Examples 2–4 as printed.
+    pub turn: TurnConvention,
+    /// Smallest stability margin (m) counted as strictly inside the support polygon.
+    /// Default 1e-6 (a centre of mass on an edge is unstable).
+    pub min_margin: f64,
+    /// Which support the stability test uses: `final` (default, the paper) or
+    /// `transition` (the legs down both before and after the move).
+    pub support: Support,
+    /// Per-step noise and per-episode randomization (`[boat.noise]`). Default: off, the
+    /// paper's deterministic boat (and then not written to outputs).
+    #[serde(skip_serializing_if = "BoatNoise::is_off")]
+    pub noise: BoatNoise,
+}
+
+impl Default for BoatParams {
+    fn default() -> Self {
+        BoatParams {
+            p: 2.0,
+            q: 1.0,
+            c_v: 0.5,
+            c_theta: 0.87,
+            turn: TurnConvention::Physical,
+            min_margin: 1e-6,
+            support: Support::Final,
+            noise: BoatNoise::default(),
+        }
+    }
+}
+
+impl BoatParams {
+    /// Check ranges; the message names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, v) in [("p", self.p), ("q", self.q)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("boat.{name} must be a finite number > 0, got {v}"));
+            }
+        }
+        for (name, v) in [
+            ("c_v", self.c_v),
+            ("c_theta", self.c_theta),
+            ("min_margin", self.min_margin),
+        ] {
+            if !v.is_finite() {
+                return Err(format!("boat.{name} must be finite, got {v}"));
+            }
+        }
+        self.noise.validate()
+    }
+}
+
+/// Transition counts of one side: n_ij legs went from state i to state j (i, j ∈ {1, 2}).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct SideCounts {
+    pub n11: u32,
+    pub n12: u32,
+    pub n21: u32,
+    pub n22: u32,
+}
+
+impl SideCounts {
+    /// Count the contact transitions of the legs of one side between two commands.
+    pub fn between(from: &Command, to: &Command, left: bool) -> Self {
+        let mut c = SideCounts::default();
+        for leg in Leg::ALL.into_iter().filter(|l| l.is_left() == left) {
+            match (from.leg(leg), to.leg(leg)) {
+                (LegAction::ForwardDown, LegAction::ForwardDown) => c.n11 += 1,
+                (LegAction::ForwardDown, LegAction::BackDown) => c.n12 += 1,
+                (LegAction::BackDown, LegAction::ForwardDown) => c.n21 += 1,
+                (LegAction::BackDown, LegAction::BackDown) => c.n22 += 1,
+                _ => {} // a leg in the air or in transition does not propel (§4)
+            }
+        }
+        c
+    }
+}
+
+/// Eqs (16)–(18): the total driving force of one side.
+pub fn side_force(c: SideCounts, p: f64, q: f64) -> f64 {
+    let f_drv = p * (c.n12 as f64 - c.n21 as f64); // eq 16
+    let f_res = q * (c.n11 + c.n22) as f64; // eq 17
+    if f_drv > f_res {
+        f_drv - f_res // eq 18, first case
+    } else if f_drv < -f_res {
+        f_drv + f_res // eq 18, second case
+    } else {
+        0.0 // |f_drv| ≤ f_res: no motion
+    }
+}
+
+/// The result of one boat step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoatMotion {
+    /// Total propulsion force, eq (19).
+    pub f: f64,
+    /// Moment, eq (20) in the chosen convention.
+    pub m: f64,
+    /// Linear displacement along the body axis, cm (eq 21).
+    pub dv_cm: f64,
+    /// Rotational displacement, degrees (eq 22).
+    pub dtheta_deg: f64,
+}
+
+/// Eqs (19)–(22) for a transition of the whole robot.
+pub fn motion(from: &Command, to: &Command, params: &BoatParams) -> BoatMotion {
+    let fl = side_force(SideCounts::between(from, to, true), params.p, params.q);
+    let fr = side_force(SideCounts::between(from, to, false), params.p, params.q);
+    let f = fl + fr; // eq 19
+    let m = match params.turn {
+        TurnConvention::Paper => fl - fr, // eq 20
+        TurnConvention::Physical => fr - fl,
+    };
+    BoatMotion {
+        f,
+        m,
+        dv_cm: params.c_v * f,          // eq 21
+        dtheta_deg: params.c_theta * m, // eq 22
+    }
+}
+
+/// Eqs (23)–(25): the pose at t+1. The heading used is θ(t), as printed.
+pub fn advance(pose: Pose, m: &BoatMotion) -> Pose {
+    let dv = m.dv_cm / 100.0;
+    Pose {
+        x: pose.x + dv * pose.theta.cos(),
+        y: pose.y + dv * pose.theta.sin(),
+        theta: pose.theta + m.dtheta_deg.to_radians(),
+    }
+}
+
+/// One step of the boat as the CLI's `boat` command reports it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoatStep {
+    pub motion: BoatMotion,
+    pub pose: Pose,
+    pub stable: bool,
+    pub margin: Option<f64>,
+}
+
+/// The boat model as a [`Body`]: stability from the robot geometry, motion from eqs 16–25.
+///
+/// An unstable command is a fall: the body does not move and the legs return to the
+/// configuration they had (the robot is caught and reset to its last stable stance), so
+/// the next transition starts from a stable configuration as §4 assumes.
+///
+/// With [`BoatNoise`] on, every [`Body::reset`] (an episode's start) draws the episode's
+/// parameters and every stable step adds motion noise, from the boat's own stream.
+#[derive(Clone, Debug)]
+pub struct BoatModel {
+    /// The parameters as given.
+    given: BoatParams,
+    /// This episode's parameters (the given ones unless randomized).
+    episode: BoatParams,
+    noise_rng: ChaCha8Rng,
+    margins: MarginTable,
+    command: Command,
+    pose: Pose,
+}
+
+/// The ChaCha8 stream of the boat's noise (learning uses stream 0 of the run's seed).
+pub const NOISE_STREAM: u64 = 1;
+
+impl BoatModel {
+    /// A boat whose noise stream (if noise is on) is seeded by `noise.seed` or else 0.
+    pub fn new(robot: RobotSpec, params: BoatParams) -> Self {
+        Self::for_run(robot, params, 0)
+    }
+
+    /// A boat for the run `seed`: its noise stream is seeded by `noise.seed` or else by
+    /// the run's seed.
+    pub fn for_run(robot: RobotSpec, params: BoatParams, seed: u64) -> Self {
+        let mut noise_rng = ChaCha8Rng::seed_from_u64(params.noise.seed.unwrap_or(seed));
+        noise_rng.set_stream(NOISE_STREAM);
+        BoatModel {
+            given: params.clone(),
+            episode: params,
+            noise_rng,
+            margins: MarginTable::new(robot),
+            command: Command::STANDING,
+            pose: Pose::default(),
+        }
+    }
+
+    /// The parameters as given.
+    pub fn params(&self) -> &BoatParams {
+        &self.given
+    }
+
+    /// This episode's parameters: the given ones, randomized at the last reset if the
+    /// noise settings say so.
+    pub fn episode_params(&self) -> &BoatParams {
+        &self.episode
+    }
+
+    /// Draw the next episode's parameters (a no-op without randomization).
+    fn randomize(&mut self) {
+        let noise = &self.given.noise;
+        if !noise.has_randomization() {
+            return;
+        }
+        let d = noise.draw_episode(&mut self.noise_rng);
+        let b = &self.given;
+        self.episode = BoatParams {
+            p: b.p * d.p_factor,
+            q: b.q * d.q_factor,
+            c_v: b.c_v * d.c_v_factor,
+            c_theta: b.c_theta * d.c_theta_factor,
+            min_margin: d.min_margin.unwrap_or(b.min_margin),
+            ..b.clone()
+        };
+    }
+
+    /// The current configuration.
+    pub fn command(&self) -> Command {
+        self.command
+    }
+
+    /// The current pose.
+    pub fn pose(&self) -> Pose {
+        self.pose
+    }
+
+    /// Stability margin of a configuration (cached).
+    pub fn margin(&mut self, command: &Command) -> Option<f64> {
+        self.margins.margin(command)
+    }
+
+    /// Put the body at `pose` in `command` without checking stability.
+    pub fn place(&mut self, command: Command, pose: Pose) {
+        self.command = command;
+        self.pose = pose;
+    }
+
+    /// Execute one command and return the full step record.
+    pub fn step(&mut self, to: &Command) -> BoatStep {
+        let margin = self.margins.margin(to);
+        let mut stable = is_stable(margin, self.episode.min_margin);
+        if stable && self.episode.support == Support::Transition {
+            let (a, b) = transition_supports(&self.command, to);
+            stable = is_stable(self.margins.margin(&a), self.episode.min_margin)
+                && is_stable(self.margins.margin(&b), self.episode.min_margin);
+        }
+        if !stable {
+            let none = BoatMotion {
+                f: 0.0,
+                m: 0.0,
+                dv_cm: 0.0,
+                dtheta_deg: 0.0,
+            };
+            return BoatStep {
+                motion: none,
+                pose: self.pose,
+                stable,
+                margin,
+            };
+        }
+        let mut m = motion(&self.command, to, &self.episode);
+        let heading = self.pose.theta;
+        let mut lateral_m = 0.0;
+        if self.given.noise.has_step_noise() {
+            let n = self.given.noise.draw_step(&mut self.noise_rng);
+            m.dv_cm += n.dv_cm;
+            m.dtheta_deg += n.dtheta_deg;
+            lateral_m = n.lateral_cm / 100.0;
+        }
+        self.pose = advance(self.pose, &m);
+        if lateral_m != 0.0 {
+            // Sideways, perpendicular to the old heading (as eqs 23–24 use θ(t)).
+            self.pose.x -= lateral_m * heading.sin();
+            self.pose.y += lateral_m * heading.cos();
+        }
+        self.command = *to;
+        BoatStep {
+            motion: m,
+            pose: self.pose,
+            stable,
+            margin,
+        }
+    }
+
+    fn observe(&self, stable: bool, margin: Option<f64>) -> Observation {
+        let mut contacts = [false; N_LEGS];
+        for (c, a) in contacts.iter_mut().zip(self.command.0) {
+            *c = a.is_down();
+        }
+        Observation {
+            joints_deg: self.command.joint_angles_deg(),
+            pose: Some(self.pose),
+            contacts,
+            stable,
+            margin,
+        }
+    }
+}
+
+/// The configurations at the start and at the end of the move `from → to` with every leg
+/// that is not down in both lifted in place (code 1 → 4, 2 → 3: same β, leg up), so that
+/// their margins are those of the support that carries the body during the move.
+pub fn transition_supports(from: &Command, to: &Command) -> (Command, Command) {
+    let lift = |c: &Command| {
+        let mut out = *c;
+        for (i, a) in out.0.iter_mut().enumerate() {
+            if !(from.0[i].is_down() && to.0[i].is_down()) {
+                *a = match *a {
+                    LegAction::ForwardDown => LegAction::ForwardUp,
+                    LegAction::BackDown => LegAction::BackUp,
+                    up => up,
+                };
+            }
+        }
+        out
+    };
+    (lift(from), lift(to))
+}
+
+impl Body for BoatModel {
+    type Error = std::convert::Infallible;
+
+    fn reset(&mut self, command: &Command, pose: Pose) -> Result<Observation, Self::Error> {
+        self.randomize();
+        self.place(*command, pose);
+        let margin = self.margins.margin(command);
+        Ok(self.observe(is_stable(margin, self.episode.min_margin), margin))
+    }
+
+    fn execute(
+        &mut self,
+        command: &Command,
+        _rng: &mut dyn RngCore,
+    ) -> Result<Observation, Self::Error> {
+        let s = self.step(command);
+        Ok(self.observe(s.stable, s.margin))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn counts(n11: u32, n12: u32, n21: u32, n22: u32) -> SideCounts {
+        SideCounts { n11, n12, n21, n22 }
+    }
+
+    fn paper_fm(l: SideCounts, r: SideCounts, p: f64, q: f64) -> (f64, f64) {
+        let fl = side_force(l, p, q);
+        let fr = side_force(r, p, q);
+        (fl + fr, fl - fr)
+    }
+
+    const P: f64 = 2.0;
+    const Q: f64 = 1.0;
+
+    #[test]
+    fn example_1_pure_translation() {
+        let (f, m) = paper_fm(counts(0, 4, 0, 0), counts(0, 4, 0, 0), P, Q);
+        assert_eq!((f, m), (8.0 * P, 0.0));
+    }
+
+    #[test]
+    fn example_2_pure_rotation_left() {
+        let (f, m) = paper_fm(counts(0, 4, 0, 0), counts(0, 0, 4, 0), P, Q);
+        assert_eq!((f, m), (0.0, 8.0 * P));
+    }
+
+    #[test]
+    fn example_3_forward_and_right() {
+        let (f, m) = paper_fm(counts(4, 0, 0, 0), counts(0, 4, 0, 0), P, Q);
+        assert_eq!((f, m), (4.0 * P, -4.0 * P));
+    }
+
+    #[test]
+    fn example_4_all_three_regimes() {
+        let l = counts(2, 0, 2, 0);
+        let r = counts(1, 2, 0, 0);
+        // p ≤ q/2: no motion (boundary included).
+        assert_eq!(paper_fm(l, r, 0.5, 1.0), (0.0, 0.0));
+        assert_eq!(paper_fm(l, r, 0.3, 1.0), (0.0, 0.0));
+        // q/2 < p ≤ q: F = 2p − q, M = q − 2p (boundary p = q included).
+        for p in [0.75, 1.0] {
+            let (f, m) = paper_fm(l, r, p, 1.0);
+            assert_eq!((f, m), (2.0 * p - 1.0, 1.0 - 2.0 * p), "p={p}");
+        }
+        // p > q: F = q, M = 3q − 4p.
+        for (p, q) in [(2.0, 1.0), (1.5, 1.0), (3.0, 2.0)] {
+            assert_eq!(paper_fm(l, r, p, q), (q, 3.0 * q - 4.0 * p), "p={p} q={q}");
+        }
+    }
+
+    #[test]
+    fn eq18_is_coulomb_like_in_both_directions() {
+        // Driving exactly equal to resisting: no motion.
+        assert_eq!(side_force(counts(2, 1, 0, 0), 2.0, 1.0), 0.0);
+        assert_eq!(side_force(counts(2, 0, 1, 0), 2.0, 1.0), 0.0);
+        assert_eq!(side_force(counts(0, 3, 0, 1), 2.0, 1.0), 5.0);
+        assert_eq!(side_force(counts(0, 0, 3, 1), 2.0, 1.0), -5.0);
+    }
+
+    #[test]
+    fn transitions_through_the_air_do_not_count() {
+        let from: Command = "12341234".parse().unwrap();
+        let to: Command = "23412341".parse().unwrap();
+        // 1→2 propels; 2→3, 3→4, 4→1 involve a lifted state.
+        let l = SideCounts::between(&from, &to, true);
+        assert_eq!(l, counts(0, 1, 0, 0));
+    }
+
+    #[test]
+    fn examples_from_commands_match_counts() {
+        // The paper's Examples are printed with its own sign of the moment.
+        let p = BoatParams {
+            turn: TurnConvention::Paper,
+            ..BoatParams::default()
+        };
+        let m = motion(
+            &"11111111".parse().unwrap(),
+            &"22222222".parse().unwrap(),
+            &p,
+        );
+        assert_eq!((m.f, m.m), (16.0, 0.0));
+        assert_eq!(m.dv_cm, 8.0); // eq 21: 0.5 × 16
+        let m = motion(
+            &"11112222".parse().unwrap(),
+            &"22221111".parse().unwrap(),
+            &p,
+        );
+        assert_eq!((m.f, m.m), (0.0, 16.0));
+        assert!((m.dtheta_deg - 13.92).abs() < 1e-12); // eq 22: 0.87 × 16
+        let m = motion(
+            &"11111111".parse().unwrap(),
+            &"11112222".parse().unwrap(),
+            &p,
+        );
+        assert_eq!((m.f, m.m), (8.0, -8.0));
+        let m = motion(
+            &"22111113".parse().unwrap(),
+            &"11112214".parse().unwrap(),
+            &p,
+        );
+        assert_eq!((m.f, m.m), (Q, 3.0 * Q - 4.0 * P));
+    }
+
+    #[test]
+    fn physical_convention_flips_only_the_moment() {
+        let paper = BoatParams {
+            turn: TurnConvention::Paper,
+            ..BoatParams::default()
+        };
+        let phys = BoatParams::default();
+        assert_eq!(
+            phys.turn,
+            TurnConvention::Physical,
+            "the physics model's sign"
+        );
+        let (a, b): (Command, Command) = ("11111111".parse().unwrap(), "11112222".parse().unwrap());
+        let mp = motion(&a, &b, &paper);
+        let mq = motion(&a, &b, &phys);
+        assert_eq!(mp.f, mq.f);
+        assert_eq!(mp.m, -mq.m);
+        // Right legs pushing: physically the body turns left (counter-clockwise).
+        assert!(mq.dtheta_deg > 0.0);
+    }
+
+    #[test]
+    fn eqs_23_to_25_use_the_old_heading() {
+        let m = BoatMotion {
+            f: 0.0,
+            m: 0.0,
+            dv_cm: 10.0,
+            dtheta_deg: 90.0,
+        };
+        let p = advance(
+            Pose {
+                x: 1.0,
+                y: 2.0,
+                theta: 0.0,
+            },
+            &m,
+        );
+        assert!((p.x - 1.1).abs() < 1e-15);
+        assert_eq!(p.y, 2.0);
+        assert!((p.theta - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
+        let q = advance(p, &m);
+        assert!((q.x - 1.1).abs() < 1e-15);
+        assert!((q.y - 2.1).abs() < 1e-15);
+    }
+
+    #[test]
+    fn transition_support_keeps_only_the_legs_down_throughout() {
+        let (a, b) =
+            transition_supports(&"12341234".parse().unwrap(), &"21431243".parse().unwrap());
+        // Down in both: L1 (1→2), L2 (2→1), R1 (1→1), R2 (2→2); the others are lifted with
+        // their beta kept.
+        assert_eq!(a.to_string(), "12341234");
+        assert_eq!(b.to_string(), "21431243");
+        let (a, b) =
+            transition_supports(&"11111111".parse().unwrap(), &"13133131".parse().unwrap());
+        assert_eq!(a.to_string(), "14144141");
+        assert_eq!(b.to_string(), "13133131");
+    }
+
+    #[test]
+    fn transition_support_makes_a_support_swap_a_fall() {
+        // Tetrapod A down → tetrapod B down in one move: each configuration is stable, but
+        // no leg is down throughout.
+        let robot = RobotSpec::oct1b();
+        let (from, to): (Command, Command) =
+            ("13133131".parse().unwrap(), "31311313".parse().unwrap());
+        let mut fin = BoatModel::new(robot.clone(), BoatParams::default());
+        fin.place(from, Pose::default());
+        assert!(fin.step(&to).stable);
+        let mut tr = BoatModel::new(
+            robot,
+            BoatParams {
+                support: Support::Transition,
+                ..BoatParams::default()
+            },
+        );
+        tr.place(from, Pose::default());
+        assert!(!tr.step(&to).stable);
+        // Lifting the swing legs from a full stance keeps four legs down: stable.
+        tr.place(Command::STANDING, Pose::default());
+        assert!(tr.step(&from).stable);
+    }
+
+    #[test]
+    fn a_fall_neither_moves_nor_changes_configuration() {
+        let mut b = BoatModel::new(RobotSpec::oct1b(), BoatParams::default());
+        b.place(Command::STANDING, Pose::default());
+        let s = b.step(&"11113333".parse().unwrap());
+        assert!(!s.stable);
+        assert_eq!(s.pose, Pose::default());
+        assert_eq!(b.command(), Command::STANDING);
+        let s = b.step(&"22222222".parse().unwrap());
+        assert!(s.stable);
+        assert!((s.pose.x - 0.08).abs() < 1e-15);
+        assert_eq!(b.command().to_string(), "22222222");
+    }
+
+    fn noisy(noise: BoatNoise) -> BoatModel {
+        BoatModel::for_run(
+            RobotSpec::oct1b(),
+            BoatParams {
+                noise,
+                ..BoatParams::default()
+            },
+            5,
+        )
+    }
+
+    #[test]
+    fn step_noise_moves_the_pose_reproducibly_but_never_on_a_fall() {
+        let noise = BoatNoise {
+            dv_sd_cm: 1.0,
+            dtheta_sd_deg: 2.0,
+            lateral_sd_cm: 0.5,
+            ..BoatNoise::default()
+        };
+        let run = |b: &mut BoatModel| {
+            b.reset(&Command::STANDING, Pose::default()).unwrap();
+            let a = b.step(&"22222222".parse().unwrap()).pose;
+            let fall = b.step(&"11113333".parse().unwrap());
+            assert!(!fall.stable);
+            assert_eq!(fall.pose, a, "a fall does not move, noise or not");
+            (a, b.step(&"11111111".parse().unwrap()).pose)
+        };
+        let (a, c) = run(&mut noisy(noise.clone()));
+        assert_ne!(a.x, 0.08, "noise on Δv");
+        assert!(
+            (a.x - 0.08).abs() < 0.05 && a.y != 0.0 && a.theta != 0.0,
+            "{a:?}"
+        );
+        // 22222222 → 11111111 makes no force: only the noise moves the body.
+        assert!(c != a, "noise on a still step too");
+        assert_eq!(
+            run(&mut noisy(noise.clone())),
+            (a, c),
+            "same seed, same draws"
+        );
+        let other = BoatNoise {
+            seed: Some(9),
+            ..noise
+        };
+        assert_ne!(run(&mut noisy(other)).0, a, "the noise seed matters");
+    }
+
+    #[test]
+    fn randomization_draws_new_parameters_each_episode() {
+        let mut b = noisy(BoatNoise {
+            p_spread: 0.3,
+            c_v_spread: 0.2,
+            min_margin_range: Some([0.0, 0.05]),
+            ..BoatNoise::default()
+        });
+        let mut seen = Vec::new();
+        for _ in 0..20 {
+            b.reset(&Command::STANDING, Pose::default()).unwrap();
+            let e = b.episode_params().clone();
+            assert!((1.4..=2.6).contains(&e.p), "{}", e.p);
+            assert!((0.4..=0.6).contains(&e.c_v), "{}", e.c_v);
+            assert_eq!((e.q, e.c_theta), (1.0, 0.87), "not randomized");
+            assert!((0.0..=0.05).contains(&e.min_margin));
+            seen.push(e.p);
+        }
+        seen.sort_by(f64::total_cmp);
+        seen.dedup();
+        assert_eq!(seen.len(), 20, "a new draw every episode");
+        assert_eq!(
+            b.params(),
+            &BoatParams {
+                noise: b.params().noise.clone(),
+                ..BoatParams::default()
+            }
+        );
+        // The episode's parameters are the ones the step uses: Example 1 moves c_v × 8p.
+        let e = b.episode_params().clone();
+        b.place(Command::STANDING, Pose::default());
+        let s = b.step(&"22222222".parse().unwrap());
+        assert!((s.motion.dv_cm - e.c_v * 8.0 * e.p).abs() < 1e-12);
+    }
+
+    #[test]
+    fn noise_off_is_not_written_and_on_is() {
+        let off = toml::to_string(&BoatParams::default()).unwrap();
+        assert!(!off.contains("noise"), "{off}");
+        let on = BoatParams {
+            noise: BoatNoise {
+                dv_sd_cm: 0.5,
+                ..BoatNoise::default()
+            },
+            ..BoatParams::default()
+        };
+        let text = toml::to_string(&on).unwrap();
+        let back: BoatParams = toml::from_str(&text).unwrap();
+        assert_eq!(back, on, "{text}");
+    }
+}

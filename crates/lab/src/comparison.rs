@@ -1,0 +1,315 @@
+//! A comparison of boat models (an experiment file with `[[arm]]` tables, e.g.
+//! `experiments/reality-gap.toml`): the paper's protocol runs once per arm, each arm
+//! learning on its own boat (the paper's parameters, calibrated on physics, calibrated
+//! with noise, ...), every arm's rule sets vetted on the same nominal robot and the same
+//! perturbed family; one table of transfer rates, steps, falls and heading drift.
+
+use std::path::Path;
+
+use serde::Serialize;
+
+use crate::calibration::{self, Calibration};
+use crate::experiment::{
+    self, mean_falls, median_steps_to_goal, ExperimentError, ExperimentFile, ExperimentResult,
+    Progress,
+};
+use crate::files;
+use crate::learning::median;
+use crate::outputs::{self, OutputError};
+use crate::vetting::{PhysicsTarget, TrialReport};
+use gaitlab_boat::boat::BoatParams;
+use gaitlab_core::urdf;
+use gaitlab_plot::plot::{self, ArmBar};
+
+/// One arm's outcome.
+#[derive(Clone, Debug)]
+pub struct ArmResult {
+    pub name: String,
+    /// The boat parameters it learned on.
+    pub boat: BoatParams,
+    pub result: ExperimentResult,
+}
+
+/// The outcome of a comparison.
+#[derive(Clone, Debug)]
+pub struct Comparison {
+    pub name: String,
+    pub seeds: Vec<u64>,
+    /// The calibration the calibrated arms used, if any did.
+    pub calibration: Option<Calibration>,
+    pub arms: Vec<ArmResult>,
+}
+
+/// A row of `comparison.csv` (and of the Markdown table).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ComparisonRow {
+    pub arm: String,
+    pub p: f64,
+    pub q: f64,
+    pub c_v: f64,
+    pub c_theta: f64,
+    pub noise: bool,
+    /// Runs that reached the goal in every late episode on the boat.
+    pub learned: usize,
+    pub runs: usize,
+    /// Rule sets that transfer to the nominal physics robot.
+    pub nominal_transferred: usize,
+    pub nominal_reached_goal: usize,
+    /// (rule set, robot) pairs of the perturbed family that transfer, and their number.
+    pub family_transferred: usize,
+    pub family_reached_goal: usize,
+    pub family_pairs: usize,
+    /// Median commands to the goal on physics of the trials that reached it (nominal,
+    /// then family).
+    pub nominal_median_steps_to_goal: Option<f64>,
+    pub family_median_steps_to_goal: Option<f64>,
+    /// Mean falls per trial.
+    pub nominal_mean_falls: f64,
+    pub family_mean_falls: f64,
+    /// Median |heading drift| over the trials, degrees.
+    pub nominal_median_abs_drift_deg: f64,
+    pub family_median_abs_drift_deg: f64,
+    /// Seeds whose rule set transferred to the nominal robot.
+    pub nominal_seeds: String,
+}
+
+fn median_abs_drift(trials: &[&TrialReport]) -> f64 {
+    let mut v: Vec<f64> = trials.iter().map(|t| t.heading_drift_deg.abs()).collect();
+    median(&mut v)
+}
+
+impl ArmResult {
+    /// The arm's row of the comparison table.
+    pub fn row(&self) -> ComparisonRow {
+        let r = &self.result;
+        let nominal = r.nominal_trials();
+        let family = r.family_trials();
+        let (ft, fr, fnn) = r.family_counts();
+        ComparisonRow {
+            arm: self.name.clone(),
+            p: self.boat.p,
+            q: self.boat.q,
+            c_v: self.boat.c_v,
+            c_theta: self.boat.c_theta,
+            noise: !self.boat.noise.is_off(),
+            learned: r.learned(),
+            runs: r.runs.len(),
+            nominal_transferred: r.transferred(),
+            nominal_reached_goal: nominal.iter().filter(|t| t.reached_goal).count(),
+            family_transferred: ft,
+            family_reached_goal: fr,
+            family_pairs: fnn,
+            nominal_median_steps_to_goal: median_steps_to_goal(&nominal),
+            family_median_steps_to_goal: median_steps_to_goal(&family),
+            nominal_mean_falls: mean_falls(&nominal),
+            family_mean_falls: mean_falls(&family),
+            nominal_median_abs_drift_deg: median_abs_drift(&nominal),
+            family_median_abs_drift_deg: median_abs_drift(&family),
+            nominal_seeds: r
+                .transfers
+                .iter()
+                .filter(|t| t.transferred())
+                .map(|t| t.seed.to_string())
+                .collect::<Vec<_>>()
+                .join(" "),
+        }
+    }
+}
+
+/// The boat of one arm: its own (or the experiment's), with the calibration applied if it
+/// asks for it.
+pub fn arm_boat(
+    exp: &ExperimentFile,
+    arm: &experiment::Arm,
+    cal: Option<&Calibration>,
+) -> BoatParams {
+    let mut b = arm.boat.clone().unwrap_or_else(|| exp.boat.clone());
+    if let (true, Some(c)) = (arm.calibrate, cal) {
+        b.p = c.params.p;
+        b.q = c.params.q;
+        b.c_v = c.params.c_v;
+        b.c_theta = c.params.c_theta;
+        if arm.noise_from_residuals {
+            b.noise.dv_sd_cm = c.residuals.rms_error_dv_cm;
+            b.noise.dtheta_sd_deg = c.residuals.rms_error_dtheta_deg;
+            b.noise.lateral_sd_cm = c.residuals.rms_lateral_cm;
+        }
+    }
+    b
+}
+
+/// Run every arm: calibrate first if an arm asks (written to `out/calibration/`), then the
+/// protocol per arm in `out/<arm>/`; the comparison in `out/comparison.{md,csv,svg}`.
+pub fn run(
+    exp: &ExperimentFile,
+    out: &Path,
+    progress: &Progress,
+) -> Result<Comparison, ExperimentError> {
+    let cal = if exp.arms.iter().any(|a| a.calibrate) {
+        let (xml, label) = urdf::urdf_text_or_embedded(exp.urdf.as_deref())?;
+        let target = PhysicsTarget {
+            urdf_xml: &xml,
+            urdf_label: &label,
+            overrides: &exp.set,
+            physics: &exp.physics,
+        };
+        (progress.on_arm)(
+            "calibrating the boat on physics",
+            exp.calibration.transitions as u64,
+        );
+        // One tick per transition measured, on the episode counter of the bar.
+        let (c, record) =
+            calibration::run(&target, &exp.boat, &exp.calibration, progress.on_episode)?;
+        calibration::write(
+            &out.join("calibration").join("boat-params.toml"),
+            &c,
+            record,
+        )?;
+        files::write_atomic(
+            &out.join("calibration").join("calibration.md"),
+            c.markdown().as_bytes(),
+        )?;
+        Some(c)
+    } else {
+        None
+    };
+    let mut arms = Vec::new();
+    for arm in &exp.arms {
+        let boat = arm_boat(exp, arm, cal.as_ref());
+        let arm_exp = ExperimentFile {
+            name: format!("{} / {}", exp.name, arm.name),
+            boat: boat.clone(),
+            arms: Vec::new(),
+            ..exp.clone()
+        };
+        (progress.on_arm)(&arm.name, (exp.seeds.len() * exp.episodes) as u64);
+        let result = experiment::run(&arm_exp, &out.join(&arm.name), progress)?;
+        arms.push(ArmResult {
+            name: arm.name.clone(),
+            boat,
+            result,
+        });
+    }
+    let c = Comparison {
+        name: exp.name.clone(),
+        seeds: exp.seeds.clone(),
+        calibration: cal,
+        arms,
+    };
+    let rows: Vec<ComparisonRow> = c.arms.iter().map(ArmResult::row).collect();
+    outputs::write_csv(&out.join("comparison.csv"), &rows)?;
+    files::write_atomic(&out.join("comparison.md"), c.markdown().as_bytes())?;
+    let bars: Vec<ArmBar> = rows
+        .iter()
+        .map(|r| ArmBar {
+            label: r.arm.clone(),
+            values: vec![
+                (
+                    "nominal robot".into(),
+                    r.nominal_transferred as f64 / r.runs.max(1) as f64,
+                ),
+                (
+                    "perturbed family".into(),
+                    r.family_transferred as f64 / r.family_pairs.max(1) as f64,
+                ),
+            ],
+        })
+        .collect();
+    plot::grouped_bars(
+        &out.join("comparison.svg"),
+        &format!("{}: transfer rate to physics by boat model", exp.name),
+        "transfer rate",
+        &bars,
+    )
+    .map_err(OutputError::from)?;
+    Ok(c)
+}
+
+fn opt_f(v: Option<f64>) -> String {
+    v.map_or("-".into(), |v| format!("{v}"))
+}
+
+impl Comparison {
+    /// The comparison as Markdown: one row per arm, then each arm's seeds.
+    pub fn markdown(&self) -> String {
+        let n = self.seeds.len();
+        let mut s = format!(
+            "# {}: {} boat models × {} seeds, vetted on the nominal physics robot and a perturbed family\n\n",
+            self.name,
+            self.arms.len(),
+            n
+        );
+        s.push_str(
+            "| boat model | p | c_v | c_θ | noise | learned on boat | transfer: nominal | transfer: family | reached goal: nominal / family | median steps to goal: nominal / family | mean falls: nominal / family | median \\|drift\\|: nominal / family | seeds that transfer (nominal) |\n\
+             |---|---:|---:|---:|:---:|---:|---:|---:|---:|---:|---:|---:|---|\n",
+        );
+        for a in &self.arms {
+            let r = a.row();
+            s.push_str(&format!(
+                "| {} | {:.3} | {:.3} | {:.3} | {} | {} of {} | **{} of {}** | **{} of {}** ({:.0} %) | {} / {} of {} | {} / {} | {:.1} / {:.1} | {:.0}° / {:.0}° | {} |\n",
+                r.arm,
+                r.p,
+                r.c_v,
+                r.c_theta,
+                if r.noise { "yes" } else { "no" },
+                r.learned,
+                r.runs,
+                r.nominal_transferred,
+                r.runs,
+                r.family_transferred,
+                r.family_pairs,
+                100.0 * r.family_transferred as f64 / r.family_pairs.max(1) as f64,
+                r.nominal_reached_goal,
+                r.family_reached_goal,
+                r.family_pairs.max(r.runs),
+                opt_f(r.nominal_median_steps_to_goal),
+                opt_f(r.family_median_steps_to_goal),
+                r.nominal_mean_falls,
+                r.family_mean_falls,
+                r.nominal_median_abs_drift_deg,
+                r.family_median_abs_drift_deg,
+                if r.nominal_seeds.is_empty() {
+                    "none".into()
+                } else {
+                    r.nominal_seeds.clone()
+                },
+            ));
+        }
+        s.push_str(
+            "\nTransfer: the rule set reaches the goal on physics within the command cap with no fall (one trial, learning on, as the paper's trial motion). Family: every (rule set, perturbed robot) pair.\n",
+        );
+        for a in &self.arms {
+            s.push_str(&format!(
+                "\n## {}\n\n| seed | boat: goals in last {} | nominal: goal | steps | falls | drift | transfers | family robots transferred to |\n|---:|---:|:---:|---:|---:|---:|:---:|---:|\n",
+                a.name,
+                a.result.runs.first().map_or(0, |r| r.late_window)
+            ));
+            for run in &a.result.runs {
+                let t = a.result.transfers.iter().find(|t| t.seed == run.seed);
+                let f = t.and_then(|t| t.report.trials.first());
+                let fam = a.result.family_transfers_of(run.seed);
+                s.push_str(&format!(
+                    "| {} | {} | {} | {} | {} | {} | {} | {} of {} |\n",
+                    run.seed,
+                    run.late_goals,
+                    f.map_or("-", |f| if f.reached_goal { "yes" } else { "no" }),
+                    f.map_or("-".into(), |f| f.steps.to_string()),
+                    f.map_or("-".into(), |f| f.falls.to_string()),
+                    f.map_or("-".into(), |f| format!("{:+.0}°", f.heading_drift_deg)),
+                    match t {
+                        Some(t) if t.transferred() => "**yes**",
+                        Some(_) => "no",
+                        None => "-",
+                    },
+                    fam,
+                    a.result.family.len()
+                ));
+            }
+        }
+        if let Some(c) = &self.calibration {
+            s.push_str("\n## Calibration (the calibrated arms' p, c_v, c_θ)\n\n");
+            s.push_str(&c.markdown());
+        }
+        s
+    }
+}

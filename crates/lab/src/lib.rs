@@ -1,0 +1,18 @@
+//! The lab: what a researcher runs. Rule-set files, learning, trials, vetting on
+//! physics, calibration of the boat, the perturbed family, cross-checks, experiment files,
+//! sweeps and comparisons, deploy, provenance (hashes) and the one place that writes
+//! files.
+
+pub mod boat_params;
+pub mod calibration;
+pub mod comparison;
+pub mod crosscheck;
+pub mod deploy;
+pub mod experiment;
+pub mod family;
+pub mod files;
+pub mod learning;
+pub mod outputs;
+pub mod ruleset;
+pub mod trial;
+pub mod vetting;

@@ -1,0 +1,122 @@
+//! The files one learning run leaves in its directory: `rules.json`, `history.csv`,
+//! `steps.csv` and the SVG plots of the paper's Figs 10–13.
+
+use std::path::{Path, PathBuf};
+
+use crate::files::{self, FileError};
+use crate::learning::{summarize, LearningRun, RunSummary};
+use crate::ruleset::{RuleSetError, RuleSetFile};
+use gaitlab_core::action::Command;
+use gaitlab_plot::plot::{self, PlotError, Trajectory};
+
+/// Why a run's outputs could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    #[error(transparent)]
+    File(#[from] FileError),
+    #[error(transparent)]
+    RuleSet(#[from] RuleSetError),
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+    #[error("cannot encode {path} as CSV: {source}")]
+    Csv { path: PathBuf, source: csv::Error },
+}
+
+/// Write rows as CSV atomically.
+pub fn write_csv<T: serde::Serialize>(path: &Path, rows: &[T]) -> Result<(), OutputError> {
+    let bytes = files::csv_bytes(rows).map_err(|source| OutputError::Csv {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    files::write_atomic(path, &bytes)?;
+    Ok(())
+}
+
+/// Episodes whose trajectories Fig 10 shows: the first, the middle and the last.
+pub fn default_trajectory_episodes(episodes: usize) -> Vec<usize> {
+    let mut v = vec![1, episodes.div_ceil(2), episodes];
+    v.retain(|&e| e >= 1);
+    v.dedup();
+    v
+}
+
+/// The trajectory of one episode from the step log, starting at the task's start.
+pub fn episode_trajectory(run: &LearningRun, episode: usize) -> Trajectory {
+    let start = run.params.task.start_pose();
+    let mut points = vec![(start.x, start.y)];
+    points.extend(
+        run.steps
+            .iter()
+            .filter(|s| s.episode == episode)
+            .map(|s| (s.x, s.y)),
+    );
+    Trajectory {
+        label: format!("seed {} episode {episode}", run.seed),
+        points,
+    }
+}
+
+/// Write everything for one run into `dir`; returns the run's summary and the rule set
+/// as saved.
+pub fn write_run(
+    dir: &Path,
+    run: &LearningRun,
+    urdf_label: &str,
+    trajectory_episodes: &[usize],
+) -> Result<(RunSummary, RuleSetFile), OutputError> {
+    let episodes = run.history.len();
+    let summary = summarize(run.seed, &run.history, run.system.len());
+    let file = RuleSetFile::new(
+        &run.system,
+        run.seed,
+        episodes,
+        urdf_label.to_string(),
+        run.params.clone(),
+        summary.clone(),
+    );
+    file.save(&dir.join("rules.json"))?;
+    write_csv(&dir.join("history.csv"), &run.history)?;
+    write_csv(&dir.join("steps.csv"), &run.steps)?;
+
+    let tag = format!("seed {}", run.seed);
+    plot::learning_history(
+        &dir.join("learning.svg"),
+        &format!("Learning history ({tag})"),
+        &run.history,
+    )?;
+    plot::rule_history(
+        &dir.join("rules.svg"),
+        &format!("Rule reproduction history ({tag})"),
+        &run.history,
+    )?;
+    let last: Vec<Command> = run
+        .steps
+        .iter()
+        .filter(|s| s.episode == episodes)
+        .map(|s| s.command)
+        .collect();
+    plot::gait_diagram(
+        &dir.join("gait.svg"),
+        &format!("Leg action history, episode {episodes} ({tag})"),
+        &last,
+    )?;
+    let wanted: Vec<usize> = if trajectory_episodes.is_empty() {
+        default_trajectory_episodes(episodes)
+    } else {
+        trajectory_episodes.to_vec()
+    };
+    let trajs: Vec<Trajectory> = wanted
+        .iter()
+        .filter(|&&e| e >= 1 && e <= episodes)
+        .map(|&e| episode_trajectory(run, e))
+        .collect();
+    let t = &run.params.task;
+    plot::trajectories(
+        &dir.join("trajectories.svg"),
+        &format!("Trajectories ({tag})"),
+        &trajs,
+        (t.light_x, t.light_y),
+        t.goal_radius,
+    )?;
+    Ok((summary, file))
+}

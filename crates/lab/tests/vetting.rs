@@ -1,0 +1,241 @@
+//! Vetting a learned rule set on the physics model (src/vetting.rs): the report's hashes,
+//! verdict and figures, determinism, frozen trials, overrides, and bad input.
+
+use gaitlab_core::robot::{RobotSpec, EMBEDDED_URDF_LABEL, OCT1B_URDF};
+use gaitlab_core::task::TaskParams;
+use gaitlab_lab::learning::{learn, summarize, LearningParams};
+use gaitlab_lab::ruleset::RuleSetFile;
+use gaitlab_lab::vetting::{
+    sha256_hex, vet, write_vetting, PhysicsTarget, VetReport, VetSettings, Vetting, SCHEMA,
+};
+use gaitlab_lcs::episode::Mode;
+use gaitlab_physics::overrides::Overrides;
+use gaitlab_physics::physics::{PhysicsError, PhysicsParams};
+use std::path::Path;
+
+/// A rule set learned on the boat, as `learn` would save it, with its JSON text.
+fn learned(seed: u64, episodes: usize, max_steps: usize) -> (RuleSetFile, String) {
+    let params = LearningParams {
+        task: TaskParams {
+            max_steps,
+            ..TaskParams::default()
+        },
+        ..LearningParams::default()
+    };
+    let run = learn(&RobotSpec::oct1b(), &params, seed, episodes, &mut |_| {});
+    let summary = summarize(seed, &run.history, run.system.len());
+    let file = RuleSetFile::new(
+        &run.system,
+        seed,
+        episodes,
+        EMBEDDED_URDF_LABEL.into(),
+        params,
+        summary,
+    );
+    let text = file.to_json().unwrap();
+    (file, text)
+}
+
+fn vet_with(
+    file: &RuleSetFile,
+    text: &str,
+    overrides: &Overrides,
+    settings: &VetSettings,
+) -> Result<Vetting, PhysicsError> {
+    let physics = PhysicsParams::default();
+    let target = PhysicsTarget {
+        urdf_xml: OCT1B_URDF,
+        urdf_label: EMBEDDED_URDF_LABEL,
+        overrides,
+        physics: &physics,
+    };
+    vet(
+        file,
+        text.as_bytes(),
+        "rules.json",
+        &target,
+        settings,
+        &|| {},
+    )
+}
+
+fn settings(trials: usize, mode: Mode) -> VetSettings {
+    VetSettings {
+        trials,
+        mode,
+        ..VetSettings::default()
+    }
+}
+
+#[test]
+fn report_hashes_the_exact_inputs_and_states_its_rule() {
+    let (file, text) = learned(5, 30, 150);
+    let v = vet_with(
+        &file,
+        &text,
+        &Overrides::default(),
+        &settings(1, Mode::Learning),
+    )
+    .unwrap();
+    let r = &v.report;
+    assert_eq!(r.schema, SCHEMA);
+    assert_eq!(r.rules.sha256, sha256_hex(text.as_bytes()));
+    assert_eq!(r.urdf.sha256, sha256_hex(OCT1B_URDF.as_bytes()));
+    assert_eq!(r.urdf.source, EMBEDDED_URDF_LABEL);
+    assert_eq!(r.parameters_sha256, r.parameters.sha256());
+    assert_eq!(r.parameters.seed, 5, "defaults to the rule set's seed");
+    assert!(r.verdict.rule.contains("max_steps") && r.verdict.rule.contains("fall"));
+    // The verdict follows from the trials.
+    let t = &r.trials[0];
+    assert_eq!(t.passed, t.reached_goal && t.falls == 0);
+    assert_eq!(r.verdict.passed, t.passed);
+    assert_eq!(r.verdict.reason.is_empty(), r.verdict.passed);
+    assert!(t.steps <= 150 && t.steps == v.steps.len());
+    assert_eq!(t.steps_to_goal.is_some(), t.reached_goal);
+    assert!(t.tipped <= t.falls);
+    assert!(t.distance_walked_m >= t.displacement_m - 1e-12);
+    assert!(t.simulated_time_s > 0.0);
+    // Counted falls are the logged unstable steps.
+    let unstable = v.steps.iter().filter(|s| !s.observation.stable).count();
+    assert_eq!(unstable, t.falls);
+    let c = &t.contacts;
+    assert_eq!(c.stable_steps, t.steps - t.falls);
+    assert!((0.0..=1.0).contains(&c.agreement) && c.mean_feet_in_contact <= 8.0);
+    // The JSON reads back as the same report; another schema is refused by name.
+    let json = r.to_json();
+    assert_eq!(
+        &VetReport::from_json(&json, Path::new("v.json")).unwrap(),
+        r
+    );
+    let other = json.replace(SCHEMA, "gaitlab.vetting/99");
+    let e = VetReport::from_json(&other, Path::new("v.json")).unwrap_err();
+    assert!(
+        e.contains("v.json") && e.contains("gaitlab.vetting/99"),
+        "{e}"
+    );
+}
+
+#[test]
+fn same_inputs_give_a_byte_identical_report_and_step_log() {
+    let (file, text) = learned(2, 20, 60);
+    let s = settings(2, Mode::Learning);
+    let a = vet_with(&file, &text, &Overrides::default(), &s).unwrap();
+    let b = vet_with(&file, &text, &Overrides::default(), &s).unwrap();
+    assert_eq!(a.report.to_json(), b.report.to_json());
+    assert_eq!(a.steps, b.steps);
+    let (da, db) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    write_vetting(da.path(), &a, &file.params.task).unwrap();
+    write_vetting(db.path(), &b, &file.params.task).unwrap();
+    for f in [
+        "vetting.json",
+        "steps.csv",
+        "leg_angles.svg",
+        "gait.svg",
+        "trajectory.svg",
+    ] {
+        let (x, y) = (
+            std::fs::read(da.path().join(f)).unwrap(),
+            std::fs::read(db.path().join(f)).unwrap(),
+        );
+        assert!(!x.is_empty() && x == y, "{f} differs");
+    }
+    // Two trials: stream 0 and 1 of the seed, so they differ.
+    assert_eq!(a.report.trials.len(), 2);
+    assert_eq!(
+        (a.report.trials[0].stream, a.report.trials[1].stream),
+        (0, 1)
+    );
+    let log = std::fs::read_to_string(da.path().join("steps.csv")).unwrap();
+    let header = log.lines().next().unwrap();
+    assert!(header.starts_with("trial,step,command,winner,x,y,theta"));
+    assert!(header.ends_with("R4_alpha_deg"));
+    assert_eq!(log.lines().count(), 1 + a.steps.len());
+}
+
+#[test]
+fn frozen_trials_leave_the_rule_set_alone() {
+    let (file, text) = learned(3, 20, 60);
+    let v = vet_with(
+        &file,
+        &text,
+        &Overrides::default(),
+        &settings(1, Mode::Frozen),
+    )
+    .unwrap();
+    assert_eq!(v.report.trials[0].rules_at_end, file.rules.len());
+    assert!(v.steps.iter().all(|s| s.record.payoff == 0.0));
+    assert_eq!(v.report.parameters.mode, Mode::Frozen);
+}
+
+#[test]
+fn overrides_are_recorded_and_change_the_parameter_hash() {
+    let (file, text) = learned(4, 10, 20);
+    let s = settings(1, Mode::Frozen);
+    let nominal = vet_with(&file, &text, &Overrides::default(), &s).unwrap();
+    let o = Overrides::parse(&["friction=0.3", "kp=500"]).unwrap();
+    let tweaked = vet_with(&file, &text, &o, &s).unwrap();
+    let p = &tweaked.report.parameters;
+    assert_eq!(p.overrides, o);
+    assert_eq!(
+        p.physics.ground_friction, 0.3,
+        "in effect, not just recorded"
+    );
+    assert_eq!(p.physics.motor_stiffness, 500.0);
+    assert_ne!(
+        tweaked.report.parameters_sha256,
+        nominal.report.parameters_sha256
+    );
+    assert_eq!(tweaked.report.rules.sha256, nominal.report.rules.sha256);
+}
+
+#[test]
+fn bad_settings_and_bad_models_are_errors() {
+    let (file, text) = learned(1, 2, 5);
+    let e = vet_with(
+        &file,
+        &text,
+        &Overrides::default(),
+        &settings(0, Mode::Frozen),
+    )
+    .expect_err("zero trials refused");
+    assert!(e.to_string().contains("vet.trials"), "{e}");
+    let physics = PhysicsParams {
+        dt: 0.0,
+        ..PhysicsParams::default()
+    };
+    let none = Overrides::default();
+    let target = PhysicsTarget {
+        urdf_xml: OCT1B_URDF,
+        urdf_label: EMBEDDED_URDF_LABEL,
+        overrides: &none,
+        physics: &physics,
+    };
+    let e = vet(
+        &file,
+        text.as_bytes(),
+        "r.json",
+        &target,
+        &VetSettings::default(),
+        &|| {},
+    )
+    .expect_err("bad physics refused");
+    assert!(e.to_string().contains("physics.dt"), "{e}");
+    let broken = OCT1B_URDF.replace("<joint name=\"L2_alpha\"", "<joint name=\"L2_knee\"");
+    let target = PhysicsTarget {
+        urdf_xml: &broken,
+        urdf_label: "broken.urdf",
+        overrides: &none,
+        physics: &PhysicsParams::default(),
+    };
+    let e = vet(
+        &file,
+        text.as_bytes(),
+        "r.json",
+        &target,
+        &VetSettings::default(),
+        &|| {},
+    )
+    .expect_err("a leg without its alpha joint refused");
+    let m = e.to_string();
+    assert!(m.contains("broken.urdf") && m.contains("L2"), "{m}");
+}

@@ -1,0 +1,3 @@
+//! The project's figures, as SVG.
+
+pub mod plot;

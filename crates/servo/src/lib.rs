@@ -1,0 +1,8 @@
+//! The servo bus of OCT1-b: the hardware map, the links a controller talks through,
+//! `SerialRobot` (the bus as a [`gaitlab_core::body::Body`]), and the virtual servos and
+//! virtual robot that answer like the real ones.
+
+pub mod hardware;
+pub mod serial_robot;
+pub mod virtual_robot;
+pub mod virtual_servos;

@@ -1,0 +1,447 @@
+//! OCT1-b on 16 Dynamixel X-series servos (Protocol 2.0) as a [`Body`]: the controller
+//! side of the bus. Every command: targets checked against the hardware map's limits
+//! before anything is sent; one Sync Write of the 16 goal positions; Sync Reads of the
+//! present positions until the servos are within tolerance or the move times out; one
+//! Sync Read of present current, velocity and position (addresses 126..136, contiguous).
+//! The measured angles are the sensor vector X, as on the paper's robot. A present
+//! current over its joint's limit, or a servo that does not answer after the map's
+//! retries, stops the robot: torque off, an error naming the joint or servo.
+//!
+//! The bytes go through a [`Link`]: a serial port on hardware, or an in-memory bus in
+//! tests ([`LoopbackLink`]). Torque is switched off when the robot is dropped, whatever
+//! the exit path.
+
+use std::collections::VecDeque;
+use std::time::{Duration, Instant};
+
+use std::sync::{Arc, Mutex};
+
+use rand::{RngCore, SeedableRng};
+
+use crate::hardware::{HardwareMap, JointMap, TargetError};
+use crate::virtual_servos::VirtualServos;
+use dynamixel_p2::{
+    x_series, Decoder, Instruction, InstructionPacket, Packet, StatusPacket, BROADCAST_ID,
+};
+use gaitlab_core::action::{Command, N_JOINTS, N_LEGS};
+use gaitlab_core::body::{Body, Observation, Pose};
+use gaitlab_core::robot::RobotSpec;
+
+/// A byte link to the servo bus.
+pub trait Link {
+    /// Send bytes (one or more encoded packets).
+    fn send(&mut self, bytes: &[u8]) -> std::io::Result<()>;
+    /// Receive what has arrived, waiting at most `timeout` for the first byte; `Ok(0)`
+    /// when nothing came.
+    fn receive(&mut self, buf: &mut [u8], timeout: Duration) -> std::io::Result<usize>;
+}
+
+/// Why the robot stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum SerialError {
+    #[error("joint `{joint}`: target {degrees}° refused before sending: {source}")]
+    Target {
+        joint: String,
+        degrees: f64,
+        source: TargetError,
+    },
+    #[error("servo {id} (joint `{joint}`): {what}, after {attempts} attempts")]
+    NoReply {
+        id: u8,
+        joint: String,
+        what: String,
+        attempts: u32,
+    },
+    #[error("joint `{joint}` (servo {id}): present current {milliamps:.0} mA over its limit of {limit} mA; torque switched off")]
+    OverCurrent {
+        joint: String,
+        id: u8,
+        milliamps: f64,
+        limit: u32,
+    },
+    #[error("servo {id} (joint `{joint}`) reports an error: {error}")]
+    Status {
+        id: u8,
+        joint: String,
+        error: String,
+    },
+    #[error("serial link: {0}")]
+    Io(#[from] std::io::Error),
+    #[error("cannot encode a packet: {0}")]
+    Encode(String),
+}
+
+/// One command cycle as the bus saw it (for the deployment's run log).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Cycle {
+    pub command: Command,
+    /// Measured joint angles, degrees, sensor order.
+    pub angles_deg: [f64; N_JOINTS],
+    /// Present currents, mA, sensor order.
+    pub currents_ma: [f64; N_JOINTS],
+    /// Position polls until the targets were reached (or the timeout).
+    pub polls: u32,
+    /// The servos reached their targets before the move timeout.
+    pub reached: bool,
+    /// Wall time of the cycle.
+    pub duration: Duration,
+}
+
+/// The robot on its servo bus.
+pub struct SerialRobot<L: Link> {
+    link: L,
+    joints: Vec<JointMap>,
+    tolerance_deg: f64,
+    read_timeout: Duration,
+    move_timeout: Duration,
+    retries: u32,
+    decoder: Decoder,
+    torque: bool,
+    cycles: Vec<Cycle>,
+    retried: u32,
+}
+
+impl<L: Link> SerialRobot<L> {
+    /// The servos of `map` (validated against `robot`) on `link`. Nothing is sent yet.
+    pub fn new(map: &HardwareMap, robot: &RobotSpec, link: L) -> Self {
+        SerialRobot {
+            link,
+            joints: map
+                .joints_in_sensor_order(robot)
+                .into_iter()
+                .cloned()
+                .collect(),
+            tolerance_deg: map.position_tolerance_deg,
+            read_timeout: Duration::from_millis(map.read_timeout_ms),
+            move_timeout: Duration::from_millis(map.move_timeout_ms),
+            retries: map.retries,
+            decoder: Decoder::new(),
+            torque: false,
+            cycles: Vec::new(),
+            retried: 0,
+        }
+    }
+
+    /// Every command cycle so far.
+    pub fn cycles(&self) -> &[Cycle] {
+        &self.cycles
+    }
+
+    /// Sync Reads repeated because a reply was lost or corrupted.
+    pub fn retries_used(&self) -> u32 {
+        self.retried
+    }
+
+    /// Whether torque is (as far as this side knows) on.
+    pub fn torque_on(&self) -> bool {
+        self.torque
+    }
+
+    /// The link (tests inspect the servos behind a loopback).
+    pub fn link(&self) -> &L {
+        &self.link
+    }
+
+    /// The link, mutably (tests inject faults into a loopback).
+    pub fn link_mut(&mut self) -> &mut L {
+        &mut self.link
+    }
+
+    /// Switch torque on or off on all 16 servos (one Sync Write).
+    pub fn set_torque(&mut self, on: bool) -> Result<(), SerialError> {
+        let data = self.joints.iter().map(|j| (j.id, vec![on as u8])).collect();
+        self.send(Instruction::SyncWrite {
+            address: x_series::TORQUE_ENABLE,
+            length: x_series::TORQUE_ENABLE_LEN,
+            data,
+        })?;
+        self.torque = on;
+        Ok(())
+    }
+
+    /// Torque off, reporting nothing: for exit paths that already carry an error.
+    fn stop(&mut self) {
+        let _ = self.set_torque(false);
+    }
+
+    fn send(&mut self, instruction: Instruction) -> Result<(), SerialError> {
+        let bytes = InstructionPacket {
+            id: BROADCAST_ID,
+            instruction,
+        }
+        .encode()
+        .map_err(|e| SerialError::Encode(e.to_string()))?;
+        self.link.send(&bytes)?;
+        Ok(())
+    }
+
+    /// One Sync Read of `length` bytes at `address` from every servo, retried as the map
+    /// says; the replies' parameters in sensor order.
+    fn sync_read(&mut self, address: u16, length: u16) -> Result<Vec<Vec<u8>>, SerialError> {
+        let ids: Vec<u8> = self.joints.iter().map(|j| j.id).collect();
+        let mut last = (0usize, String::new());
+        for attempt in 0..=self.retries {
+            if attempt > 0 {
+                self.retried += 1;
+            }
+            self.decoder.clear();
+            self.send(Instruction::SyncRead {
+                address,
+                length,
+                ids: ids.clone(),
+            })?;
+            match self.collect(length) {
+                Ok(params) => return Ok(params),
+                Err(missing) => last = missing,
+            }
+        }
+        let (k, what) = last;
+        Err(SerialError::NoReply {
+            id: self.joints[k].id,
+            joint: self.joints[k].name.clone(),
+            what,
+            attempts: self.retries + 1,
+        })
+    }
+
+    /// Read the replies of one Sync Read; on failure the index of the first servo
+    /// without a good reply and what went wrong.
+    fn collect(&mut self, length: u16) -> Result<Vec<Vec<u8>>, (usize, String)> {
+        let mut replies: Vec<Option<Vec<u8>>> = vec![None; self.joints.len()];
+        let mut problem: Option<String> = None;
+        let mut buf = [0u8; 512];
+        let deadline = Instant::now() + self.read_timeout * self.joints.len() as u32;
+        while replies.iter().any(Option::is_none) {
+            while let Some(next) = self.decoder.next_packet() {
+                match next {
+                    Ok(Packet::Status(StatusPacket { id, error, params })) => {
+                        if let Some(k) = self.joints.iter().position(|j| j.id == id) {
+                            if error.code() != dynamixel_p2::ErrorCode::None {
+                                problem = Some(format!("status error {error}"));
+                            } else if params.len() == usize::from(length) {
+                                replies[k] = Some(params);
+                            } else {
+                                problem = Some(format!(
+                                    "{} bytes in the reply, {length} asked",
+                                    params.len()
+                                ));
+                            }
+                        }
+                    }
+                    Ok(Packet::Instruction(_)) => {} // our own echo on a half-duplex bus
+                    Err(e) => problem = Some(format!("corrupted reply ({e})")),
+                }
+            }
+            if replies.iter().all(Option::is_some) {
+                break;
+            }
+            let now = Instant::now();
+            if now >= deadline {
+                break;
+            }
+            match self
+                .link
+                .receive(&mut buf, self.read_timeout.min(deadline - now))
+            {
+                // Silence for a whole read timeout: nothing more is coming.
+                Ok(0) => break,
+                Ok(n) => self.decoder.push(&buf[..n]),
+                Err(e) => {
+                    problem = Some(format!("read failed ({e})"));
+                    break;
+                }
+            }
+        }
+        match replies.iter().position(Option::is_none) {
+            None => Ok(replies.into_iter().flatten().collect()),
+            Some(k) => Err((
+                k,
+                problem.unwrap_or_else(|| "no reply within the read timeout".into()),
+            )),
+        }
+    }
+
+    fn positions_deg(&self, params: &[Vec<u8>], offset: usize) -> [f64; N_JOINTS] {
+        let mut q = [0.0; N_JOINTS];
+        for (k, (slot, p)) in q.iter_mut().zip(params).enumerate() {
+            let raw = i32::from_le_bytes([p[offset], p[offset + 1], p[offset + 2], p[offset + 3]]);
+            *slot =
+                self.joints[k].from_ticks(raw.clamp(0, x_series::MAX_POSITION_TICKS as i32) as u32);
+        }
+        q
+    }
+
+    /// Move to `command` and measure; see the module documentation.
+    fn cycle(&mut self, command: &Command) -> Result<Observation, SerialError> {
+        let started = Instant::now();
+        let targets = command.joint_angles_deg();
+        // Every target checked before anything is sent.
+        let mut goals = Vec::with_capacity(N_JOINTS);
+        for (j, &deg) in self.joints.iter().zip(&targets) {
+            let ticks = j.to_ticks(deg).map_err(|source| SerialError::Target {
+                joint: j.name.clone(),
+                degrees: deg,
+                source,
+            })?;
+            goals.push((j.id, ticks));
+        }
+        if !self.torque {
+            self.set_torque(true)?;
+        }
+        self.send(Instruction::sync_write_u32(x_series::GOAL_POSITION, &goals))?;
+        let mut polls = 0;
+        let reached = loop {
+            let p = self.sync_read(x_series::PRESENT_POSITION, x_series::PRESENT_POSITION_LEN)?;
+            polls += 1;
+            let q = self.positions_deg(&p, 0);
+            if q.iter()
+                .zip(&targets)
+                .all(|(a, b)| (a - b).abs() <= self.tolerance_deg)
+            {
+                break true;
+            }
+            if started.elapsed() >= self.move_timeout {
+                break false;
+            }
+        };
+        let span =
+            x_series::PRESENT_POSITION + x_series::PRESENT_POSITION_LEN - x_series::PRESENT_CURRENT;
+        let p = self.sync_read(x_series::PRESENT_CURRENT, span)?;
+        let angles_deg = self.positions_deg(
+            &p,
+            usize::from(x_series::PRESENT_POSITION - x_series::PRESENT_CURRENT),
+        );
+        let mut currents_ma = [0.0; N_JOINTS];
+        for (k, (slot, params)) in currents_ma.iter_mut().zip(&p).enumerate() {
+            *slot = x_series::current_to_milliamps(i16::from_le_bytes([params[0], params[1]]));
+            let j = &self.joints[k];
+            if slot.abs() > f64::from(j.current_limit_ma) {
+                let e = SerialError::OverCurrent {
+                    joint: j.name.clone(),
+                    id: j.id,
+                    milliamps: slot.abs(),
+                    limit: j.current_limit_ma,
+                };
+                self.stop();
+                return Err(e);
+            }
+        }
+        self.cycles.push(Cycle {
+            command: *command,
+            angles_deg,
+            currents_ma,
+            polls,
+            reached,
+            duration: started.elapsed(),
+        });
+        let mut contacts = [false; N_LEGS];
+        for (c, a) in contacts.iter_mut().zip(command.0) {
+            *c = a.is_down();
+        }
+        Ok(Observation {
+            joints_deg: angles_deg,
+            // No pose sensor on the robot; the task's light input is configured apart.
+            pose: None,
+            // No foot sensors either: the commanded contacts.
+            contacts,
+            stable: true,
+            margin: None,
+        })
+    }
+}
+
+impl<L: Link> Body for SerialRobot<L> {
+    type Error = SerialError;
+
+    /// Torque on and move to `command`; the pose is not sensed.
+    fn reset(&mut self, command: &Command, _pose: Pose) -> Result<Observation, SerialError> {
+        // The bus draws no random numbers.
+        self.execute(command, &mut rand_chacha::ChaCha8Rng::seed_from_u64(0))
+    }
+
+    fn execute(
+        &mut self,
+        command: &Command,
+        _rng: &mut dyn RngCore,
+    ) -> Result<Observation, SerialError> {
+        let r = self.cycle(command);
+        if r.is_err() {
+            self.stop();
+        }
+        r
+    }
+}
+
+impl<L: Link> Drop for SerialRobot<L> {
+    fn drop(&mut self) {
+        // Whatever the exit path: no servo is left holding torque.
+        self.stop();
+    }
+}
+
+/// An in-memory link to [`VirtualServos`]: what is sent is decoded and answered at
+/// once, the replies wait to be received. For tests and benchmarks without a port.
+pub struct LoopbackLink<B: Body> {
+    /// Shared, so that a test can look at the servos after the robot is dropped.
+    pub servos: Arc<Mutex<VirtualServos<B>>>,
+    decoder: Decoder,
+    replies: VecDeque<u8>,
+    /// Drop every n-th reply packet (0: none), to test retries.
+    pub drop_every: u32,
+    /// Drop this many of the next replies, to test a retry.
+    pub drop_next: u32,
+    sent_replies: u32,
+}
+
+impl<B: Body> LoopbackLink<B> {
+    pub fn new(servos: Arc<Mutex<VirtualServos<B>>>) -> Self {
+        LoopbackLink {
+            servos,
+            decoder: Decoder::new(),
+            replies: VecDeque::new(),
+            drop_every: 0,
+            drop_next: 0,
+            sent_replies: 0,
+        }
+    }
+}
+
+impl<B: Body> Link for LoopbackLink<B> {
+    fn send(&mut self, bytes: &[u8]) -> std::io::Result<()> {
+        self.decoder.push(bytes);
+        while let Some(p) = self.decoder.next_packet() {
+            let Ok(Packet::Instruction(p)) = p else {
+                continue;
+            };
+            let answers = self
+                .servos
+                .lock()
+                .map_err(|_| std::io::Error::other("virtual servos poisoned"))?
+                .handle(&p)
+                .map_err(|e| std::io::Error::other(e.to_string()))?;
+            for s in answers {
+                self.sent_replies += 1;
+                if self.drop_next > 0 {
+                    self.drop_next -= 1;
+                    continue;
+                }
+                if self.drop_every > 0 && self.sent_replies % self.drop_every == 0 {
+                    continue;
+                }
+                let bytes = s
+                    .encode()
+                    .map_err(|e| std::io::Error::other(e.to_string()))?;
+                self.replies.extend(bytes);
+            }
+        }
+        Ok(())
+    }
+
+    fn receive(&mut self, buf: &mut [u8], _timeout: Duration) -> std::io::Result<usize> {
+        let n = buf.len().min(self.replies.len());
+        for (slot, b) in buf.iter_mut().zip(self.replies.drain(..n)) {
+            *slot = b;
+        }
+        Ok(n)
+    }
+}
