@@ -30,7 +30,8 @@ use rand_chacha::ChaCha8Rng;
 
 use gaitlab_core::action::Command;
 use gaitlab_core::body::{Body, Pose};
-use gaitlab_core::robot::{RobotSpec, EMBEDDED_URDF_LABEL, OCT1B_URDF};
+use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
+use gaitlab_core::robot::RobotSpec;
 use gaitlab_lab::experiment::{learn_all, parallel_map, ExperimentFile};
 use gaitlab_lab::learning::{summarize, LearningRun};
 use gaitlab_lab::ruleset::RuleSetFile;

@@ -20,7 +20,8 @@ use gaitlab_lab::vetting::PhysicsTarget;
 fn reality_gap(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/reality-gap.toml");
     let exp = ExperimentFile::load(&path).expect("experiments/reality-gap.toml loads");
-    let (xml, label) = urdf::urdf_text_or_embedded(exp.urdf.as_deref()).expect("URDF");
+    let (xml, label) =
+        gaitlab_core::oct1b::urdf_text_or_embedded(exp.urdf.as_deref()).expect("URDF");
     let target = PhysicsTarget {
         urdf_xml: &xml,
         urdf_label: &label,

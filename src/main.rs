@@ -11,7 +11,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 use gaitlab_boat::boat::{BoatModel, BoatParams, TurnConvention};
 use gaitlab_core::action::Command;
 use gaitlab_core::body::{Body, Pose};
-use gaitlab_core::robot::{RobotSpec, EMBEDDED_URDF_LABEL};
+use gaitlab_core::oct1b::EMBEDDED_URDF_LABEL;
+use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::stability;
 use gaitlab_core::urdf;
 use gaitlab_lab::boat_params;
@@ -364,7 +365,7 @@ macro_rules! say {
 }
 
 fn load_robot(path: &Option<PathBuf>) -> Result<RobotSpec> {
-    Ok(urdf::robot_or_embedded(path.as_deref())?.0)
+    Ok(gaitlab_core::oct1b::robot_or_embedded(path.as_deref())?.0)
 }
 
 /// Parse a command file: (line number, command) for each non-blank, non-comment line.
@@ -462,7 +463,7 @@ fn physics_stability_cmd(a: &CrossCheckArgs) -> Result<()> {
         bail!("--samples must be between 1 and 65536, got {}", a.samples);
     }
     let overrides = Overrides::parse(a.set)?;
-    let (xml, label) = urdf::urdf_text_or_embedded(a.urdf.as_deref())?;
+    let (xml, label) = gaitlab_core::oct1b::urdf_text_or_embedded(a.urdf.as_deref())?;
     let physics = load_physics(a.physics_params)?;
     // Both judges see the same (overridden) robot.
     let (robot, _) = PhysicsModel::with_overrides(&xml, &label, &overrides, physics.clone())?;
@@ -555,7 +556,7 @@ fn calibrate_cmd(a: &CalibrateArgs) -> Result<()> {
         Some(p) => boat_params::load_params(p)?,
         None => BoatParams::default(),
     };
-    let (xml, label) = urdf::urdf_text_or_embedded(a.urdf.as_deref())?;
+    let (xml, label) = gaitlab_core::oct1b::urdf_text_or_embedded(a.urdf.as_deref())?;
     let target = PhysicsTarget {
         urdf_xml: &xml,
         urdf_label: &label,
@@ -678,13 +679,13 @@ fn read_rule_set(rules: &Path) -> Result<(Vec<u8>, RuleSetFile)> {
 
 /// The text and label of the URDF a rule set was learned with.
 fn recorded_urdf(file: &RuleSetFile, rules: &Path) -> Result<(String, String)> {
-    urdf::urdf_text_or_embedded(file.urdf_path())
+    gaitlab_core::oct1b::urdf_text_or_embedded(file.urdf_path())
         .with_context(|| format!("{}: field `urdf`", rules.display()))
 }
 
 fn trial_cmd(rules: &Path, frozen: bool, seed: Option<u64>, out: &Option<PathBuf>) -> Result<()> {
     let file = RuleSetFile::load(rules)?;
-    let (robot, _) = urdf::robot_or_embedded(file.urdf_path())
+    let (robot, _) = gaitlab_core::oct1b::robot_or_embedded(file.urdf_path())
         .with_context(|| format!("{}: field `urdf`", rules.display()))?;
     let mode = if frozen { Mode::Frozen } else { Mode::Learning };
     let seed = seed.unwrap_or(file.seed);
@@ -827,7 +828,7 @@ fn vet_cmd(
     let physics = load_physics(physics)?;
     let (bytes, file) = read_rule_set(rules)?;
     let (xml, label) = match urdf_arg {
-        Some(p) => urdf::urdf_text_or_embedded(Some(p))?,
+        Some(p) => gaitlab_core::oct1b::urdf_text_or_embedded(Some(p))?,
         None => recorded_urdf(&file, rules)?,
     };
     let target = PhysicsTarget {
@@ -936,7 +937,7 @@ fn virtual_robot_cmd(a: VirtualRobotArgs) -> Result<()> {
         BodyArg::Physics => {
             let body = PhysicsModel::new(
                 &robot,
-                gaitlab_core::robot::OCT1B_URDF,
+                gaitlab_core::oct1b::OCT1B_URDF,
                 EMBEDDED_URDF_LABEL,
                 PhysicsParams::default(),
             )?;

@@ -4,7 +4,7 @@
 //! 2→1) make forces; legs in the air or in transition (code 3 or 4 at t or t+1) are
 //! ignored. Each side's forces combine Coulomb-like (eq 18); the sides make a propulsion
 //! force F and a moment M (eqs 19–20), and the body moves like a rowing boat (eqs 21–25).
-//! Δv is in centimetres and Δθ in degrees (DESIGN.md §4); the pose is in metres/radians.
+//! Δv is in centimetres and Δθ in degrees (docs/decisions.md §4); the pose is in metres/radians.
 
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;

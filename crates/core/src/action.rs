@@ -3,7 +3,7 @@
 //! A command is one action code from {1,2,3,4} per leg, written in leg order
 //! `L1 L2 L3 L4 R1 R2 R3 R4` (e.g. `12341234`). Codes 1 and 2 put the foot down, 3 and 4
 //! lift it. The joint angles come from Table 1; the value the paper's table lost (front
-//! legs, action 4, β) is +39° (DESIGN.md §4).
+//! legs, action 4, β) is +39° (docs/decisions.md §4).
 
 use std::fmt;
 use std::str::FromStr;
@@ -117,7 +117,7 @@ impl LegAction {
             (LegAction::ForwardDown, true) => (39.0, -10.0),
             (LegAction::BackDown, true) => (-7.0, -10.0),
             (LegAction::BackUp, true) => (-7.0, 35.0),
-            // The value missing from the printed table (DESIGN.md §4).
+            // The value missing from the printed table (docs/decisions.md §4).
             (LegAction::ForwardUp, true) => (39.0, 35.0),
             (LegAction::ForwardDown, false) => (7.0, -10.0),
             (LegAction::BackDown, false) => (-39.0, -10.0),
@@ -185,7 +185,7 @@ impl Command {
     }
 
     /// The 16 commanded joint angles in degrees, ordered β, α per leg in leg order.
-    /// This is the sensor vector X the boat model reports (DESIGN.md §3).
+    /// This is the sensor vector X the boat model reports (docs/decisions.md §3).
     pub fn joint_angles_deg(&self) -> [f64; N_JOINTS] {
         let mut x = [0.0; N_JOINTS];
         for leg in Leg::ALL {

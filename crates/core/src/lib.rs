@@ -5,7 +5,9 @@
 pub mod action;
 pub mod body;
 pub mod history;
+pub mod oct1b;
 pub mod robot;
 pub mod stability;
+pub mod stats;
 pub mod task;
 pub mod urdf;

@@ -1,5 +1,5 @@
 //! The robot as the learning side sees it: joint order, leg kinematics and mass
-//! distribution of OCT1-b, read from `models/oct1b.urdf` by [`crate::urdf`].
+//! distribution of OCT1-b, read from URDF by [`crate::urdf`] (the embedded robot is [`crate::oct1b`]).
 //!
 //! Coordinates are the URDF's: metres, body frame x forward, y left, z up. The boat
 //! model's static-stability check takes its foot positions and centre of mass from here,
@@ -8,12 +8,6 @@
 use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
 
 use crate::action::{Command, Leg, N_LEGS};
-
-/// The URDF file shipped with gaitlab, embedded so that every command runs without setup.
-pub const OCT1B_URDF: &str = include_str!("../../../models/oct1b.urdf");
-
-/// How outputs name the embedded robot description (instead of a path).
-pub const EMBEDDED_URDF_LABEL: &str = "models/oct1b.urdf (embedded)";
 
 /// A rigid part: mass (kg) and centre of mass in the part's own link frame.
 #[derive(Clone, Debug, PartialEq)]
@@ -104,12 +98,6 @@ pub struct Stance {
 }
 
 impl RobotSpec {
-    /// The embedded `models/oct1b.urdf`.
-    pub fn oct1b() -> Self {
-        crate::urdf::robot_from_str(OCT1B_URDF, EMBEDDED_URDF_LABEL)
-            .expect("the embedded URDF is valid (checked by tests)")
-    }
-
     /// Joint names in sensor order: β then α per leg, legs in command order.
     pub fn joint_names(&self) -> Vec<&str> {
         self.legs

@@ -3,7 +3,7 @@
 //! contact. The margin is the signed distance of the centre of mass from the hull's
 //! boundary.
 //!
-//! The hull is computed here, in f64 (Andrew's monotone chain), against DESIGN.md's "no
+//! The hull is computed in f64 (monotone chain; docs/decisions.md §4), against the starting design's "no
 //! hand-written hull": parry3d's answer (a tall `ConvexPolyhedron` prism over the feet,
 //! queried with `project_local_point`) was wrong for 1 321 of the 65 536 commands, all
 //! with the centre of mass within a few millimetres of an edge or of a diagonal between

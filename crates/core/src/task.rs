@@ -1,4 +1,4 @@
-//! The learning task (paper §3, §5; DESIGN.md §5): walk toward a light source on flat
+//! The learning task (paper §3, §5; docs/decisions.md §5): walk toward a light source on flat
 //! ground. The robot senses only whether the light got brighter (local reward), dimmer
 //! (local punishment) or stayed the same; entering the goal disc around the light is the
 //! global reward and ends the episode, as does the command cap.

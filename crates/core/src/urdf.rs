@@ -2,7 +2,7 @@
 //!
 //! This module owns reading a URDF (a file or a string), checking it against what gaitlab
 //! needs of OCT1-b, and converting it into a [`RobotSpec`]. Nothing outside it names
-//! `urdf_rs` (DESIGN.md §7). Every [`UrdfError`] names the file (or the label the caller
+//! `urdf_rs` (docs/decisions.md §7). Every [`UrdfError`] names the file (or the label the caller
 //! gave) and the link, joint or field at fault, so a tweaked URDF fails with a message
 //! that says where to look, never with a panic.
 //!
@@ -14,7 +14,7 @@
 //!   non-zero axis;
 //! - every link, including ones the spec does not use, has an `<inertial>` with a positive
 //!   mass and a physically valid inertia tensor (positive definite, principal moments obey
-//!   the triangle inequality): the rapier loader needs one on every link (DESIGN.md §8),
+//!   the triangle inequality): the rapier loader needs one on every link (docs/decisions.md §8),
 //!   and the physics model reads this same file;
 //! - for each leg `{L}` in `L1..L4 R1..R4`: revolute `{L}_beta` (`body` → `{L}_coxa`),
 //!   revolute `{L}_alpha` (`{L}_coxa` → `{L}_leg`) with positive effort and velocity
@@ -177,34 +177,6 @@ pub fn robot_from_str(xml: &str, source: &str) -> Result<RobotSpec, UrdfError> {
         }
     })?;
     robot_spec(&robot, source)
-}
-
-/// The robot a command runs on: the file at `path`, or the embedded
-/// `models/oct1b.urdf` when there is none; with the label outputs record for it.
-pub fn robot_or_embedded(path: Option<&Path>) -> Result<(RobotSpec, String), UrdfError> {
-    match path {
-        Some(p) => Ok((robot_from_file(p)?, p.display().to_string())),
-        None => Ok((RobotSpec::oct1b(), crate::robot::EMBEDDED_URDF_LABEL.into())),
-    }
-}
-
-/// The text of the URDF at `path`, or of the embedded `models/oct1b.urdf` when there is
-/// none, with its label (the physics model loads the text itself).
-pub fn urdf_text_or_embedded(path: Option<&Path>) -> Result<(String, String), UrdfError> {
-    match path {
-        Some(p) => {
-            let file = p.display().to_string();
-            let xml = std::fs::read_to_string(p).map_err(|error| UrdfError::Read {
-                file: file.clone(),
-                error,
-            })?;
-            Ok((xml, file))
-        }
-        None => Ok((
-            crate::robot::OCT1B_URDF.to_string(),
-            crate::robot::EMBEDDED_URDF_LABEL.into(),
-        )),
-    }
 }
 
 /// Read, parse and convert a URDF file.

@@ -130,7 +130,7 @@ fn shipped_model_loads_with_sixteen_joints_and_feet_below_the_hips() {
 
 #[test]
 fn embedded_copy_matches_the_file() {
-    assert_eq!(gaitlab_core::robot::OCT1B_URDF, shipped());
+    assert_eq!(gaitlab_core::oct1b::OCT1B_URDF, shipped());
 }
 
 #[test]

@@ -30,6 +30,7 @@ use gaitlab_core::action::{Command, Leg, LegAction, N_LEGS};
 use gaitlab_core::body::{Body, Pose};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::stability::MarginTable;
+use gaitlab_core::stats::{mean_abs, rms};
 use gaitlab_physics::physics::PhysicsError;
 use gaitlab_plot::plot::{self, PlotError, PredictionPanel};
 
@@ -541,24 +542,6 @@ fn kind(f: f64, m: f64) -> &'static str {
         (true, false) => "translation",
         (false, true) => "rotation",
         (true, true) => "mixed",
-    }
-}
-
-fn rms(v: impl Iterator<Item = f64>) -> f64 {
-    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x * x, n + 1));
-    if n == 0 {
-        0.0
-    } else {
-        (s / n as f64).sqrt()
-    }
-}
-
-fn mean_abs(v: impl Iterator<Item = f64>) -> f64 {
-    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x.abs(), n + 1));
-    if n == 0 {
-        0.0
-    } else {
-        s / n as f64
     }
 }
 

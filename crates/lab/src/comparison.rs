@@ -14,11 +14,10 @@ use crate::experiment::{
     Progress,
 };
 use crate::files;
-use crate::learning::median;
 use crate::outputs::{self, OutputError};
 use crate::vetting::{PhysicsTarget, TrialReport};
 use gaitlab_boat::boat::BoatParams;
-use gaitlab_core::urdf;
+use gaitlab_core::stats::median;
 use gaitlab_plot::plot::{self, ArmBar};
 
 /// One arm's outcome.
@@ -146,7 +145,7 @@ pub fn run(
     progress: &Progress,
 ) -> Result<Comparison, ExperimentError> {
     let cal = if exp.arms.iter().any(|a| a.calibrate) {
-        let (xml, label) = urdf::urdf_text_or_embedded(exp.urdf.as_deref())?;
+        let (xml, label) = gaitlab_core::oct1b::urdf_text_or_embedded(exp.urdf.as_deref())?;
         let target = PhysicsTarget {
             urdf_xml: &xml,
             urdf_label: &label,

@@ -291,7 +291,9 @@ impl ExperimentFile {
 
     /// Load the robot this experiment names; returns it with a label for the outputs.
     pub fn robot(&self) -> Result<(RobotSpec, String), ExperimentError> {
-        Ok(urdf::robot_or_embedded(self.urdf.as_deref())?)
+        Ok(gaitlab_core::oct1b::robot_or_embedded(
+            self.urdf.as_deref(),
+        )?)
     }
 }
 
@@ -499,7 +501,7 @@ pub fn run(
     progress: &Progress,
 ) -> Result<ExperimentResult, ExperimentError> {
     // Read once: the boat's robot spec and the physics model both come from this text.
-    let (urdf_xml, urdf_label) = urdf::urdf_text_or_embedded(exp.urdf.as_deref())?;
+    let (urdf_xml, urdf_label) = gaitlab_core::oct1b::urdf_text_or_embedded(exp.urdf.as_deref())?;
     let robot = urdf::robot_from_str(&urdf_xml, &urdf_label)?;
     if exp.vet.enabled {
         PhysicsTarget {
@@ -715,7 +717,7 @@ pub fn median_steps_to_goal(trials: &[&TrialReport]) -> Option<f64> {
         .iter()
         .filter_map(|t| t.steps_to_goal.map(|s| s as f64))
         .collect();
-    (!steps.is_empty()).then(|| crate::learning::median(&mut steps))
+    (!steps.is_empty()).then(|| gaitlab_core::stats::median(&mut steps))
 }
 
 /// Mean falls per trial (0 for no trials).

@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 use gaitlab_boat::boat::{BoatModel, BoatParams};
 use gaitlab_core::history::{EpisodeRecord, StepRecord};
 use gaitlab_core::robot::RobotSpec;
+use gaitlab_core::stats::median;
 use gaitlab_core::task::TaskParams;
 use gaitlab_lcs::classifier::{ClassifierParams, ClassifierSystem};
 use gaitlab_lcs::episode::{run_episode, Mode};
@@ -106,20 +107,6 @@ pub struct RunSummary {
 
 /// Tolerance band for "steps stabilized": within this factor of the late median.
 pub const STABLE_FACTOR: f64 = 1.5;
-
-/// Median of `v` (sorted in place); NaN when empty.
-pub fn median(v: &mut [f64]) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        (v[n / 2 - 1] + v[n / 2]) / 2.0
-    }
-}
 
 /// Summarize a history.
 pub fn summarize(seed: u64, history: &[EpisodeRecord], final_rules: usize) -> RunSummary {

@@ -1,4 +1,4 @@
-//! The rule set file (`rules.json`, DESIGN.md §6): a versioned JSON document holding the
+//! The rule set file (`rules.json`, docs/decisions.md §6): a versioned JSON document holding the
 //! learned rules, the classifier state needed to go on (sensor ranges, next id), every
 //! parameter of the run, the seed and the learning statistics. It loads back bit-exactly
 //! (serde_json with `float_roundtrip`), and is written atomically.
@@ -77,7 +77,7 @@ impl RuleSetFile {
 
     /// The URDF file the rule set was learned with, or `None` for the embedded model.
     pub fn urdf_path(&self) -> Option<&Path> {
-        (self.urdf != gaitlab_core::robot::EMBEDDED_URDF_LABEL).then(|| Path::new(&self.urdf))
+        (self.urdf != gaitlab_core::oct1b::EMBEDDED_URDF_LABEL).then(|| Path::new(&self.urdf))
     }
 
     /// The JSON text, pretty-printed, ending in a newline.

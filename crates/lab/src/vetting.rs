@@ -1,4 +1,4 @@
-//! Vetting (DESIGN.md §1.2, §6): a learned rule set's trial motion on the physics model,
+//! Vetting (docs/decisions.md §1, §6): a learned rule set's trial motion on the physics model,
 //! the verdict, and the vetting report that deployment checks.
 //!
 //! "During the trial motion the robot is governed by the same classifier system with the
@@ -209,7 +209,7 @@ pub struct TrialReport {
     pub rules_at_end: usize,
 }
 
-/// The vetting report (DESIGN.md §6).
+/// The vetting report (docs/decisions.md §6).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct VetReport {

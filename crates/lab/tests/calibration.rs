@@ -4,7 +4,8 @@
 
 use gaitlab_boat::boat::{motion, BoatParams, TurnConvention};
 use gaitlab_core::action::Command;
-use gaitlab_core::robot::{RobotSpec, EMBEDDED_URDF_LABEL, OCT1B_URDF};
+use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
+use gaitlab_core::robot::RobotSpec;
 use gaitlab_lab::calibration::{self, design, DesignSettings, Measurement, Sample, Transition};
 use gaitlab_lab::vetting::PhysicsTarget;
 use gaitlab_physics::overrides::Overrides;

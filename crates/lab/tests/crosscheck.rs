@@ -7,7 +7,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use gaitlab_boat::boat::BoatParams;
 use gaitlab_core::action::{Command, Leg, N_COMMANDS, N_LEGS};
-use gaitlab_core::robot::{RobotSpec, EMBEDDED_URDF_LABEL, OCT1B_URDF};
+use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
+use gaitlab_core::robot::RobotSpec;
 use gaitlab_lab::crosscheck::{
     cross_check, cross_check_with, sample_commands, CrossCheck, CrossCheckOptions, CrossCheckRow,
     DisagreementKind, Placement,

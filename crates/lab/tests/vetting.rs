@@ -1,7 +1,8 @@
 //! Vetting a learned rule set on the physics model (src/vetting.rs): the report's hashes,
 //! verdict and figures, determinism, frozen trials, overrides, and bad input.
 
-use gaitlab_core::robot::{RobotSpec, EMBEDDED_URDF_LABEL, OCT1B_URDF};
+use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
+use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::task::TaskParams;
 use gaitlab_lab::learning::{learn, summarize, LearningParams};
 use gaitlab_lab::ruleset::RuleSetFile;

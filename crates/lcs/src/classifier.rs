@@ -1,5 +1,5 @@
 //! The learning classifier system of the paper (§2, eqs 1–15) in continuous state and
-//! action spaces, with the decisions of DESIGN.md §3.
+//! action spaces, with the decisions of docs/decisions.md §3.
 //!
 //! Rules are stored column-wise so that the matching loop over all rules — the hot loop —
 //! reads memory in order and vectorizes. The sensor vectors are blocked and transposed (an
@@ -44,7 +44,7 @@ pub enum IndefiniteUtility {
     /// Updated like any rule's (payoff, bucket brigade, evaporation), tax-free. Default.
     #[default]
     Learned,
-    /// Frozen at u0 (for comparison; DESIGN.md §3 found it rarely learns).
+    /// Frozen at u0 (for comparison; a prototype rarely learned with it, docs/decisions.md §3).
     Frozen,
 }
 
@@ -502,7 +502,7 @@ pub fn reproduction_threshold(t_r: f64, u: f64) -> f64 {
     (-t_r * u).exp()
 }
 
-/// Eq (14) as amended by DESIGN.md §3: weights of a generalized child from the state x and
+/// Eq (14) as amended by docs/decisions.md §3: weights of a generalized child from the state x and
 /// the parent's state v, w_i = 1 − |x_i − v_i| / d_i clamped to [0, 1] (1 where d_i = 0).
 pub fn generalized_weights(x: &SensorVec, parent_v: &SensorVec, inv_d: &SensorVec) -> SensorVec {
     let mut w = [0.0; N_S];

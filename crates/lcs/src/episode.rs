@@ -1,4 +1,4 @@
-//! The one episode loop (DESIGN.md §2): observe X, let the classifier system pick a
+//! The one episode loop (docs/decisions.md §2): observe X, let the classifier system pick a
 //! command, have the body execute it, let the task judge it, assign credit. Learning,
 //! vetting and deployment all run this loop; only the [`Body`] differs.
 

@@ -1,5 +1,5 @@
 //! Equation-by-equation tests of the classifier system (paper §2, eqs 1–15, with the
-//! decisions of DESIGN.md §3). Every expectation is worked out by hand in the test; the
+//! decisions of docs/decisions.md §3). Every expectation is worked out by hand in the test; the
 //! numbers are chosen so that the arithmetic is exact in f64 wherever possible.
 
 use gaitlab_core::action::Command;

@@ -284,7 +284,8 @@ fn scale_geometry(g: &mut urdf_rs::Geometry, s: f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use gaitlab_core::robot::{RobotSpec, OCT1B_URDF};
+    use gaitlab_core::oct1b::OCT1B_URDF;
+    use gaitlab_core::robot::RobotSpec;
 
     #[test]
     fn parses_known_names_and_rejects_the_rest() {

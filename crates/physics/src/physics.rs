@@ -4,7 +4,7 @@
 //! the ground, the servo-like execution of a command, and reading back what the episode
 //! loop needs (measured joint angles, pose, real foot contacts, falls, the static
 //! stability margin). No rapier type leaves it: the output is an [`Observation`] and a few
-//! plain numbers (DESIGN.md §7).
+//! plain numbers (docs/decisions.md §7).
 //!
 //! A command is executed as the servos would: every joint's motor target moves from the
 //! joint's present angle toward its Table 1 angle at the joint's URDF velocity limit, the
@@ -664,7 +664,7 @@ impl PhysicsModel {
 
     /// A real contact between `collider` and the ground: a solver contact at most
     /// `contact_distance` apart. Rapier's own `has_any_active_contact` also counts the
-    /// predictive contacts of a collider that is merely near the ground (DESIGN.md §8).
+    /// predictive contacts of a collider that is merely near the ground (docs/decisions.md §8).
     fn touches_ground(&self, collider: ColliderHandle) -> bool {
         let thr = self.params.contact_distance as Real;
         self.world
@@ -900,7 +900,7 @@ fn build_world(
     ip.num_solver_iterations = params.solver_iterations;
     ip.num_internal_pgs_iterations = params.pgs_iterations;
     // Recycled contacts keep their `dist` from the last full update: a resting foot's
-    // distance would freeze and the contact filter read stale values (DESIGN.md §8).
+    // distance would freeze and the contact filter read stale values (docs/decisions.md §8).
     ip.contact_recycling = false;
     ip.normalized_prediction_distance = params.prediction_distance as Real;
 
@@ -1064,7 +1064,7 @@ fn urdf_pose(iso: &Isometry3<f64>) -> urdf_rs::Pose {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use gaitlab_core::robot::OCT1B_URDF;
+    use gaitlab_core::oct1b::OCT1B_URDF;
 
     #[test]
     fn default_params_are_valid_and_round_trip_through_toml() {

@@ -3,7 +3,8 @@
 
 use gaitlab_core::action::{Command, Leg, N_LEGS};
 use gaitlab_core::body::{Body, Observation, Pose};
-use gaitlab_core::robot::{RobotSpec, EMBEDDED_URDF_LABEL, OCT1B_URDF};
+use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
+use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::stability::command_margin;
 use gaitlab_physics::overrides::Overrides;
 use gaitlab_physics::physics::{PhysicsError, PhysicsModel, PhysicsParams};

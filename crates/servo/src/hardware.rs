@@ -1,5 +1,5 @@
 //! The hardware map: how the robot's URDF joints meet the 16 ROBOTIS Dynamixel X-series
-//! servos (Protocol 2.0) on one serial bus. A TOML file in `models/` (DESIGN.md §6), e.g.
+//! servos (Protocol 2.0) on one serial bus. A TOML file in `models/` (docs/decisions.md §6), e.g.
 //! `models/oct1b.hardware.toml`, names the port and the bus timing, and maps every URDF
 //! joint to a servo ID, a zero offset, a sign, angle limits and a current limit.
 //!
@@ -206,7 +206,7 @@ impl<'de> Deserialize<'de> for Direction {
 }
 
 /// Where the deployment's light reading comes from. The real OCT1-b has no pose sensor,
-/// so it cannot measure the light intensity the task rewards (DESIGN.md §5); more sources
+/// so it cannot measure the light intensity the task rewards (docs/decisions.md §5); more sources
 /// (a photo sensor, an external tracker) may come later.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
