@@ -37,7 +37,7 @@ use gaitlab_lab::learning::{summarize, LearningRun};
 use gaitlab_lab::ruleset::RuleSetFile;
 use gaitlab_lab::vetting::{vet, PhysicsTarget, VetSettings, Vetting};
 use gaitlab_lcs::episode::Mode;
-use gaitlab_physics::physics::{PhysicsModel, PhysicsParams};
+use gaitlab_physics::{PhysicsModel, PhysicsParams};
 
 /// Raw steps per iteration of the step benchmark.
 const STEPS: usize = 100;

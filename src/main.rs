@@ -28,7 +28,7 @@ use gaitlab_lab::trial;
 use gaitlab_lab::vetting::{self, PhysicsTarget, VetReport, VetSettings};
 use gaitlab_lcs::episode::Mode;
 use gaitlab_physics::overrides::{self, Overrides};
-use gaitlab_physics::physics::{PhysicsModel, PhysicsParams};
+use gaitlab_physics::{PhysicsModel, PhysicsParams};
 use gaitlab_plot::plot;
 use gaitlab_servo::hardware::{self, HardwareMap};
 use gaitlab_servo::serial_robot::{LoopbackLink, SerialRobot};

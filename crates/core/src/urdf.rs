@@ -1,8 +1,10 @@
-//! The URDF adapter: the one place where `urdf_rs` types meet gaitlab's core types.
+//! The URDF adapter: where `urdf_rs` types meet gaitlab's core types.
 //!
 //! This module owns reading a URDF (a file or a string), checking it against what gaitlab
-//! needs of OCT1-b, and converting it into a [`RobotSpec`]. Nothing outside it names
-//! `urdf_rs` (docs/decisions.md §7). Every [`UrdfError`] names the file (or the label the caller
+//! needs of OCT1-b, and converting it into a [`RobotSpec`]. No other module of the core
+//! names `urdf_rs`, and no core type carries one (docs/decisions.md §7); the physics
+//! crate edits and loads the parsed `urdf_rs::Robot` itself (its `overrides`, `urdf_prep`
+//! and `model`), after this adapter has checked the text. Every [`UrdfError`] names the file (or the label the caller
 //! gave) and the link, joint or field at fault, so a tweaked URDF fails with a message
 //! that says where to look, never with a panic.
 //!
@@ -339,8 +341,10 @@ fn attribute<'t>(tag: &'t str, key: &str) -> Option<&'t str> {
     None
 }
 
-/// URDF `<origin>` as a rigid transform (child frame to parent frame).
-fn isometry(pose: &urdf_rs::Pose) -> Isometry3<f64> {
+/// URDF `<origin>` as a rigid transform, child frame to parent frame (URDF rpy:
+/// R = Rz(yaw) Ry(pitch) Rx(roll), which is nalgebra's `from_euler_angles(roll, pitch,
+/// yaw)`). The physics crate prepares its URDF with it too.
+pub fn isometry(pose: &urdf_rs::Pose) -> Isometry3<f64> {
     let [x, y, z] = pose.xyz.0;
     let [roll, pitch, yaw] = pose.rpy.0;
     Isometry3::from_parts(

@@ -11,7 +11,7 @@ use crate::calibration::{Calibration, DesignSettings, Fit, Residuals, Transition
 use crate::files::{self, FileError};
 use crate::vetting::Hashed;
 use gaitlab_boat::boat::BoatParams;
-use gaitlab_physics::overrides::Overrides;
+use gaitlab_physics::Overrides;
 
 /// The `schema` of a file `gaitlab calibrate` writes.
 pub const SCHEMA: &str = "gaitlab.boat-params/1";

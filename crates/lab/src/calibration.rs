@@ -31,7 +31,7 @@ use gaitlab_core::body::{Body, Pose};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::stability::MarginTable;
 use gaitlab_core::stats::{mean_abs, rms};
-use gaitlab_physics::physics::PhysicsError;
+use gaitlab_physics::PhysicsError;
 use gaitlab_plot::plot::{self, PlotError, PredictionPanel};
 
 /// One designed leg transition: the robot settles in `from`, then executes `to`.

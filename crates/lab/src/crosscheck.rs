@@ -1,6 +1,6 @@
 //! Cross-check of the two stability judges: the boat model's geometric verdict
 //! ([`gaitlab_core::stability::command_margin`]) against the rapier physics model
-//! ([`gaitlab_physics::physics::PhysicsModel`]) on a sample of commands.
+//! ([`gaitlab_physics::PhysicsModel`]) on a sample of commands.
 //!
 //! This module owns the sample ([`sample_commands`]), the per-command comparison
 //! ([`CrossCheckRow`]), the summary ([`CrossCheck`]: the 2×2 table, the named kinds of
@@ -17,7 +17,7 @@ use gaitlab_core::action::{Command, N_COMMANDS, N_LEGS};
 use gaitlab_core::body::{Body, Pose};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::stability::{command_margin, is_stable};
-use gaitlab_physics::physics::{PhysicsError, PhysicsModel};
+use gaitlab_physics::{PhysicsError, PhysicsModel};
 
 /// How many example commands each tally keeps (enough for the docs).
 pub const MAX_EXAMPLES: usize = 20;

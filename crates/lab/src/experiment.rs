@@ -26,7 +26,7 @@ use gaitlab_core::task::TaskParams;
 use gaitlab_core::urdf::{self, UrdfError};
 use gaitlab_lcs::classifier::ClassifierParams;
 use gaitlab_physics::overrides::{self, OverrideError, Overrides};
-use gaitlab_physics::physics::{PhysicsError, PhysicsParams};
+use gaitlab_physics::{PhysicsError, PhysicsParams};
 use gaitlab_plot::plot::{self, SweepPoint, Trajectory};
 
 /// An experiment file. Every field is optional; the defaults are the paper's protocol.

@@ -26,8 +26,8 @@ use gaitlab_core::body::{Body, Observation, Pose};
 use gaitlab_core::history::StepRecord;
 use gaitlab_core::task::TaskParams;
 use gaitlab_lcs::episode::{run_episode, Mode};
-use gaitlab_physics::overrides::Overrides;
-use gaitlab_physics::physics::{CommandOutcome, PhysicsError, PhysicsModel, PhysicsParams};
+use gaitlab_physics::Overrides;
+use gaitlab_physics::{CommandOutcome, PhysicsError, PhysicsModel, PhysicsParams};
 use gaitlab_plot::plot::{self, Trajectory};
 
 /// Schema tag of the vetting report.

@@ -13,7 +13,7 @@ use gaitlab_lab::crosscheck::{
     cross_check, cross_check_with, sample_commands, CrossCheck, CrossCheckOptions, CrossCheckRow,
     DisagreementKind, Placement,
 };
-use gaitlab_physics::physics::{PhysicsError, PhysicsModel, PhysicsParams};
+use gaitlab_physics::{PhysicsError, PhysicsModel, PhysicsParams};
 
 fn make_model() -> Result<PhysicsModel, PhysicsError> {
     PhysicsModel::new(

@@ -10,8 +10,8 @@ use gaitlab_lab::vetting::{
     sha256_hex, vet, write_vetting, PhysicsTarget, VetReport, VetSettings, Vetting, SCHEMA,
 };
 use gaitlab_lcs::episode::Mode;
-use gaitlab_physics::overrides::Overrides;
-use gaitlab_physics::physics::{PhysicsError, PhysicsParams};
+use gaitlab_physics::Overrides;
+use gaitlab_physics::{PhysicsError, PhysicsParams};
 use std::path::Path;
 
 /// A rule set learned on the boat, as `learn` would save it, with its JSON text.

@@ -1,6 +1,19 @@
 //! OCT1-b as a rapier3d rigid-body model loaded from the same URDF as the boat, a
 //! [`gaitlab_core::body::Body`], and the `--set NAME=VALUE` overrides of the robot it
 //! simulates.
+//!
+//! Modules: `params` (the settings), `overrides` (edits of the robot and the settings),
+//! `urdf_prep` (the URDF made ready for rapier), `model` (the simulation and its `Body`
+//! implementation), `error`. No rapier type leaves the crate; the dependencies run one
+//! way: model -> urdf_prep, overrides -> params, error.
 
+pub mod error;
+pub mod model;
 pub mod overrides;
-pub mod physics;
+pub mod params;
+mod urdf_prep;
+
+pub use error::PhysicsError;
+pub use model::{CommandOutcome, PhysicsModel};
+pub use overrides::{OverrideError, Overrides};
+pub use params::PhysicsParams;

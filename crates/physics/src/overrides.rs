@@ -1,7 +1,7 @@
 //! Model parameter overrides, `--set NAME=VALUE`: change the robot or the physics without
 //! editing the URDF, so that users can see what breaks transfer. URDF-level overrides are
-//! applied to the parsed `urdf_rs::Robot` (this module and `urdf.rs` are the only places
-//! that name urdf-rs types); every report records the values used.
+//! applied to the parsed `urdf_rs::Robot` the physics model loads (the boat keeps the URDF
+//! as given); every report records the values used.
 
 use serde::{Deserialize, Serialize};
 
@@ -158,8 +158,8 @@ impl Overrides {
     /// applied.
     pub fn apply_to_physics(
         &self,
-        mut p: crate::physics::PhysicsParams,
-    ) -> crate::physics::PhysicsParams {
+        mut p: crate::params::PhysicsParams,
+    ) -> crate::params::PhysicsParams {
         if let Some(f) = self.friction {
             p.ground_friction = f;
         }

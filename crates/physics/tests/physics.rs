@@ -6,8 +6,8 @@ use gaitlab_core::body::{Body, Observation, Pose};
 use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::stability::command_margin;
-use gaitlab_physics::overrides::Overrides;
-use gaitlab_physics::physics::{PhysicsError, PhysicsModel, PhysicsParams};
+use gaitlab_physics::Overrides;
+use gaitlab_physics::{PhysicsError, PhysicsModel, PhysicsParams};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
