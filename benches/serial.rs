@@ -19,8 +19,9 @@ use gaitlab_core::action::Command;
 use gaitlab_core::body::Body;
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_servo::hardware::HardwareMap;
-use gaitlab_servo::serial_robot::{LoopbackLink, SerialRobot};
-use gaitlab_servo::virtual_robot::{Background, Faults, SerialLink};
+use gaitlab_servo::link::{LoopbackLink, SerialLink};
+use gaitlab_servo::serial_robot::SerialRobot;
+use gaitlab_servo::virtual_robot::{Background, Faults};
 use gaitlab_servo::virtual_servos::VirtualServos;
 
 /// Two stable tetrapod stances, alternated so that every cycle moves every leg.

@@ -31,8 +31,9 @@ use gaitlab_physics::overrides::{self, Overrides};
 use gaitlab_physics::{PhysicsModel, PhysicsParams};
 use gaitlab_plot::plot;
 use gaitlab_servo::hardware::{self, HardwareMap};
-use gaitlab_servo::serial_robot::{LoopbackLink, SerialRobot};
-use gaitlab_servo::virtual_robot::{self, Faults, Pty, SerialLink};
+use gaitlab_servo::link::{LoopbackLink, SerialLink};
+use gaitlab_servo::serial_robot::SerialRobot;
+use gaitlab_servo::virtual_robot::{self, Faults, Pty};
 use gaitlab_servo::virtual_servos::VirtualServos;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -1018,7 +1019,7 @@ fn deploy_cmd(a: DeployArgs) -> Result<()> {
         let body = BoatModel::new(robot.clone(), BoatParams::default());
         let servos =
             VirtualServos::new(&map, &robot, body, seed).unwrap_or_else(|never| match never {});
-        let link = deploy::DryRunLink {
+        let link = gaitlab_servo::link::DryRunLink {
             inner: LoopbackLink::new(Arc::new(std::sync::Mutex::new(servos))),
             out: Box::new(std::io::stdout()),
         };
@@ -1091,7 +1092,7 @@ fn deploy_cmd(a: DeployArgs) -> Result<()> {
 
 /// Run the episode on the robot; returns its cycles, the retries and why it stopped
 /// early. The robot is dropped (torque off) before this returns.
-fn run_robot<L: gaitlab_servo::serial_robot::Link>(
+fn run_robot<L: gaitlab_servo::link::Link>(
     robot: SerialRobot<L>,
     stop: &Arc<AtomicBool>,
     system: &mut gaitlab_lcs::classifier::ClassifierSystem,

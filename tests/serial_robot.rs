@@ -12,7 +12,8 @@ use gaitlab_core::body::{Body, Pose};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_lcs::episode::{run_episode, Mode};
 use gaitlab_servo::hardware::HardwareMap;
-use gaitlab_servo::serial_robot::{LoopbackLink, SerialError, SerialRobot};
+use gaitlab_servo::link::LoopbackLink;
+use gaitlab_servo::serial_robot::{SerialError, SerialRobot};
 use gaitlab_servo::virtual_servos::VirtualServos;
 use rand::SeedableRng;
 

@@ -4,7 +4,6 @@
 //! pose sensor the task gives no light input (`light_source = "none"`): the rule set runs
 //! a fixed number of commands, learning frozen.
 
-use std::io::Write as _;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
@@ -173,24 +172,5 @@ pub fn frozen_task(rules: &RuleSetFile, commands: usize) -> gaitlab_core::task::
     gaitlab_core::task::TaskParams {
         max_steps: commands,
         ..rules.params.task.clone()
-    }
-}
-
-/// A link that prints every packet sent, as hex, before passing it on (`--dry-run`).
-pub struct DryRunLink<L> {
-    pub inner: L,
-    pub out: Box<dyn std::io::Write + Send>,
-}
-
-impl<L: gaitlab_servo::serial_robot::Link> gaitlab_servo::serial_robot::Link for DryRunLink<L> {
-    fn send(&mut self, bytes: &[u8]) -> std::io::Result<()> {
-        let hex: Vec<String> = bytes.iter().map(|b| format!("{b:02X}")).collect();
-        // A closed stdout must not stop the robot: the packets still go out.
-        let _ = writeln!(self.out, "{}", hex.join(" "));
-        self.inner.send(bytes)
-    }
-
-    fn receive(&mut self, buf: &mut [u8], timeout: std::time::Duration) -> std::io::Result<usize> {
-        self.inner.receive(buf, timeout)
     }
 }

@@ -3,6 +3,7 @@
 //! virtual robot that answer like the real ones.
 
 pub mod hardware;
+pub mod link;
 pub mod serial_robot;
 pub mod virtual_robot;
 pub mod virtual_servos;

@@ -8,33 +8,21 @@
 //! retries, stops the robot: torque off, an error naming the joint or servo.
 //!
 //! The bytes go through a [`Link`]: a serial port on hardware, or an in-memory bus in
-//! tests ([`LoopbackLink`]). Torque is switched off when the robot is dropped, whatever
+//! tests ([`crate::link::LoopbackLink`]). Torque is switched off when the robot is dropped, whatever
 //! the exit path.
 
-use std::collections::VecDeque;
 use std::time::{Duration, Instant};
-
-use std::sync::{Arc, Mutex};
 
 use rand::{RngCore, SeedableRng};
 
 use crate::hardware::{HardwareMap, JointMap, TargetError};
-use crate::virtual_servos::VirtualServos;
+use crate::link::Link;
 use dynamixel_p2::{
     x_series, Decoder, Instruction, InstructionPacket, Packet, StatusPacket, BROADCAST_ID,
 };
 use gaitlab_core::action::{Command, N_JOINTS, N_LEGS};
 use gaitlab_core::body::{Body, Observation, Pose};
 use gaitlab_core::robot::RobotSpec;
-
-/// A byte link to the servo bus.
-pub trait Link {
-    /// Send bytes (one or more encoded packets).
-    fn send(&mut self, bytes: &[u8]) -> std::io::Result<()>;
-    /// Receive what has arrived, waiting at most `timeout` for the first byte; `Ok(0)`
-    /// when nothing came.
-    fn receive(&mut self, buf: &mut [u8], timeout: Duration) -> std::io::Result<usize>;
-}
 
 /// Why the robot stopped.
 #[derive(Debug, thiserror::Error)]
@@ -376,72 +364,5 @@ impl<L: Link> Drop for SerialRobot<L> {
     fn drop(&mut self) {
         // Whatever the exit path: no servo is left holding torque.
         self.stop();
-    }
-}
-
-/// An in-memory link to [`VirtualServos`]: what is sent is decoded and answered at
-/// once, the replies wait to be received. For tests and benchmarks without a port.
-pub struct LoopbackLink<B: Body> {
-    /// Shared, so that a test can look at the servos after the robot is dropped.
-    pub servos: Arc<Mutex<VirtualServos<B>>>,
-    decoder: Decoder,
-    replies: VecDeque<u8>,
-    /// Drop every n-th reply packet (0: none), to test retries.
-    pub drop_every: u32,
-    /// Drop this many of the next replies, to test a retry.
-    pub drop_next: u32,
-    sent_replies: u32,
-}
-
-impl<B: Body> LoopbackLink<B> {
-    pub fn new(servos: Arc<Mutex<VirtualServos<B>>>) -> Self {
-        LoopbackLink {
-            servos,
-            decoder: Decoder::new(),
-            replies: VecDeque::new(),
-            drop_every: 0,
-            drop_next: 0,
-            sent_replies: 0,
-        }
-    }
-}
-
-impl<B: Body> Link for LoopbackLink<B> {
-    fn send(&mut self, bytes: &[u8]) -> std::io::Result<()> {
-        self.decoder.push(bytes);
-        while let Some(p) = self.decoder.next_packet() {
-            let Ok(Packet::Instruction(p)) = p else {
-                continue;
-            };
-            let answers = self
-                .servos
-                .lock()
-                .map_err(|_| std::io::Error::other("virtual servos poisoned"))?
-                .handle(&p)
-                .map_err(|e| std::io::Error::other(e.to_string()))?;
-            for s in answers {
-                self.sent_replies += 1;
-                if self.drop_next > 0 {
-                    self.drop_next -= 1;
-                    continue;
-                }
-                if self.drop_every > 0 && self.sent_replies % self.drop_every == 0 {
-                    continue;
-                }
-                let bytes = s
-                    .encode()
-                    .map_err(|e| std::io::Error::other(e.to_string()))?;
-                self.replies.extend(bytes);
-            }
-        }
-        Ok(())
-    }
-
-    fn receive(&mut self, buf: &mut [u8], _timeout: Duration) -> std::io::Result<usize> {
-        let n = buf.len().min(self.replies.len());
-        for (slot, b) in buf.iter_mut().zip(self.replies.drain(..n)) {
-            *slot = b;
-        }
-        Ok(n)
     }
 }

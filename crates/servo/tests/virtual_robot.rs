@@ -11,8 +11,9 @@ use gaitlab_core::action::Command;
 use gaitlab_core::body::{Body, Pose};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_servo::hardware::HardwareMap;
+use gaitlab_servo::link::SerialLink;
 use gaitlab_servo::serial_robot::{SerialError, SerialRobot};
-use gaitlab_servo::virtual_robot::{Background, Faults, SerialLink, ServeStats};
+use gaitlab_servo::virtual_robot::{Background, Faults, ServeStats};
 use gaitlab_servo::virtual_servos::VirtualServos;
 use rand::SeedableRng;
 
