@@ -1,6 +1,10 @@
 //! Reading and writing files without losing anything: every output is written to a
 //! temporary file in the target directory and renamed into place, so a reader sees the
 //! old file or the new one, never half of one. Errors name the path.
+//!
+//! One file-mode policy for every output (JSON, CSV, Markdown, SVG): outputs are ordinary
+//! shareable files: 0644 on unix, whatever the umask, rather than the 0600 of a temporary
+//! file.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -43,6 +47,14 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
     let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(err)?;
     tmp.write_all(bytes).map_err(err)?;
     tmp.as_file().sync_all().map_err(err)?;
+    // Temporary files are created 0600; set the outputs' mode before they appear.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt as _;
+        tmp.as_file()
+            .set_permissions(std::fs::Permissions::from_mode(0o644))
+            .map_err(err)?;
+    }
     tmp.persist(path).map_err(|e| err(e.error))?;
     Ok(())
 }
@@ -80,5 +92,20 @@ mod tests {
         std::fs::write(&blocker, "x").unwrap();
         let e = write_atomic(&blocker.join("out.txt"), b"x").unwrap_err();
         assert!(e.to_string().contains("file/out.txt"), "{e}");
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn outputs_are_written_0644() {
+        use std::os::unix::fs::PermissionsExt as _;
+        let dir = tempfile::tempdir().unwrap();
+        let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+        let json = dir.path().join("out.json");
+        write_atomic(&json, b"{}").unwrap();
+        assert_eq!(mode(&json), 0o644, "{:o}", mode(&json));
+        // Rewriting a file of another mode gives it the policy's.
+        std::fs::set_permissions(&json, std::fs::Permissions::from_mode(0o600)).unwrap();
+        write_atomic(&json, b"[]").unwrap();
+        assert_eq!(mode(&json), 0o644, "{:o}", mode(&json));
     }
 }
