@@ -28,7 +28,7 @@ use gaitlab_lab::vetting::{self, PhysicsTarget, VetReport, VetSettings};
 use gaitlab_lcs::episode::Mode;
 use gaitlab_physics::overrides::{self, Overrides};
 use gaitlab_physics::physics::{PhysicsModel, PhysicsParams};
-use gaitlab_plot::plot;
+use gaitlab_plot as plot;
 use gaitlab_servo::hardware::{self, HardwareMap};
 use gaitlab_servo::serial_robot::{LoopbackLink, SerialRobot};
 use gaitlab_servo::virtual_robot::{self, Faults, Pty, SerialLink};
@@ -514,14 +514,16 @@ fn physics_stability_cmd(a: &CrossCheckArgs) -> Result<()> {
         .filter(|r| !r.physics_fell)
         .filter_map(|r| Some((r.boat_margin? * 1000.0, r.physics_margin? * 1000.0)))
         .collect();
-    plot::margin_scatter(
+    files::write_plot(
         &dir.join("margins.svg"),
-        &format!(
-            "Stability margin, boat vs physics: {} upright commands (seed {})",
-            points.len(),
-            a.seed
+        plot::margin_scatter(
+            &format!(
+                "Stability margin, boat vs physics: {} upright commands (seed {})",
+                points.len(),
+                a.seed
+            ),
+            &points,
         ),
-        &points,
     )?;
     say!("{}", check.markdown().trim_end());
     say!(
@@ -1057,13 +1059,15 @@ fn deploy_cmd(a: DeployArgs) -> Result<()> {
     };
     outputs::write_csv(&dir.join("run.csv"), &deploy::log_rows(&cycles))?;
     let angles: Vec<[f64; 16]> = cycles.iter().map(|c| c.angles_deg).collect();
-    plot::leg_angles(
+    files::write_plot(
         &dir.join("leg_angles.svg"),
-        &format!(
-            "Measured leg angles on the robot ({} commands, seed {seed})",
-            cycles.len()
+        plot::leg_angles(
+            &format!(
+                "Measured leg angles on the robot ({} commands, seed {seed})",
+                cycles.len()
+            ),
+            &angles,
         ),
-        &angles,
     )?;
     let mut json = serde_json::to_string_pretty(&record)?;
     json.push('\n');

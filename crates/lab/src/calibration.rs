@@ -21,6 +21,7 @@ use std::path::Path;
 
 use crate::boat_params::{BoatParamsError, BoatParamsFile, CalibrationRecord};
 use crate::experiment::parallel_map;
+use crate::files::{self, PlotWriteError};
 use crate::outputs::{self, OutputError};
 use crate::vetting::{sha256_hex, Hashed, PhysicsTarget};
 use gaitlab_boat::boat::{
@@ -31,7 +32,7 @@ use gaitlab_core::body::{Body, Pose};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::stability::MarginTable;
 use gaitlab_physics::physics::PhysicsError;
-use gaitlab_plot::plot::{self, PlotError, PredictionPanel};
+use gaitlab_plot::{self as plot, PredictionPanel};
 
 /// One designed leg transition: the robot settles in `from`, then executes `to`.
 #[derive(Clone, Debug, PartialEq)]
@@ -686,7 +687,7 @@ pub enum CalibrationError {
     #[error(transparent)]
     Output(#[from] OutputError),
     #[error(transparent)]
-    Plot(#[from] PlotError),
+    Plot(#[from] PlotWriteError),
 }
 
 /// Design (on the robot `target` describes), measure on `target` and fit, from the `base`
@@ -747,24 +748,26 @@ pub fn write(
         .iter()
         .map(|r| (r.predicted_dtheta_deg, r.measured_dtheta_deg))
         .collect();
-    plot::prediction_scatter(
+    files::write_plot(
         &dir.join("calibration.svg"),
-        &format!(
-            "Boat fitted to physics: p = {:.3}, q = {}, c_v = {:.3}, c_θ = {:.3}",
-            c.params.p, c.params.q, c.params.c_v, c.params.c_theta
+        plot::prediction_scatter(
+            &format!(
+                "Boat fitted to physics: p = {:.3}, q = {}, c_v = {:.3}, c_θ = {:.3}",
+                c.params.p, c.params.q, c.params.c_v, c.params.c_theta
+            ),
+            &[
+                PredictionPanel {
+                    title: "forward displacement Δv",
+                    unit: "cm",
+                    points: &dv,
+                },
+                PredictionPanel {
+                    title: "rotation Δθ",
+                    unit: "°",
+                    points: &dt,
+                },
+            ],
         ),
-        &[
-            PredictionPanel {
-                title: "forward displacement Δv",
-                unit: "cm",
-                points: &dv,
-            },
-            PredictionPanel {
-                title: "rotation Δθ",
-                unit: "°",
-                points: &dt,
-            },
-        ],
     )?;
     Ok(())
 }

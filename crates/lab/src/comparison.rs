@@ -19,7 +19,7 @@ use crate::outputs::{self, OutputError};
 use crate::vetting::{PhysicsTarget, TrialReport};
 use gaitlab_boat::boat::BoatParams;
 use gaitlab_core::urdf;
-use gaitlab_plot::plot::{self, ArmBar};
+use gaitlab_plot::{self as plot, ArmBar};
 
 /// One arm's outcome.
 #[derive(Clone, Debug)]
@@ -215,11 +215,13 @@ pub fn run(
             ],
         })
         .collect();
-    plot::grouped_bars(
+    files::write_plot(
         &out.join("comparison.svg"),
-        &format!("{}: transfer rate to physics by boat model", exp.name),
-        "transfer rate",
-        &bars,
+        plot::grouped_bars(
+            &format!("{}: transfer rate to physics by boat model", exp.name),
+            "transfer rate",
+            &bars,
+        ),
     )
     .map_err(OutputError::from)?;
     Ok(c)

@@ -27,7 +27,7 @@ use gaitlab_core::urdf::{self, UrdfError};
 use gaitlab_lcs::classifier::ClassifierParams;
 use gaitlab_physics::overrides::{self, OverrideError, Overrides};
 use gaitlab_physics::physics::{PhysicsError, PhysicsParams};
-use gaitlab_plot::plot::{self, SweepPoint, Trajectory};
+use gaitlab_plot::{self as plot, SweepPoint, Trajectory};
 
 /// An experiment file. Every field is optional; the defaults are the paper's protocol.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -626,12 +626,14 @@ pub fn run(
     outputs::write_csv(&out.join("summary.csv"), &result.rows())?;
     files::write_atomic(&out.join("summary.md"), result.markdown().as_bytes())?;
     let t = &exp.task;
-    plot::trajectories(
+    files::write_plot(
         &out.join("trajectories.svg"),
-        &format!("{}: last episode of each seed", exp.name),
-        &trajs,
-        (t.light_x, t.light_y),
-        t.goal_radius,
+        plot::trajectories(
+            &format!("{}: last episode of each seed", exp.name),
+            &trajs,
+            (t.light_x, t.light_y),
+            t.goal_radius,
+        ),
     )
     .map_err(OutputError::from)?;
     if let Some(sw) = &exp.sweep {
@@ -647,14 +649,16 @@ pub fn run(
                     reached_goal: r.reached_goal,
                 })
                 .collect();
-            plot::transfer_sweep(
+            files::write_plot(
                 &out.join("sweep.svg"),
-                &format!(
-                    "{}: transfer to the physics model vs {}",
-                    exp.name, sw.parameter
+                plot::transfer_sweep(
+                    &format!(
+                        "{}: transfer to the physics model vs {}",
+                        exp.name, sw.parameter
+                    ),
+                    &sw.parameter,
+                    &points,
                 ),
-                &sw.parameter,
-                &points,
             )
             .map_err(OutputError::from)?;
         }

@@ -4,10 +4,12 @@
 //!
 //! One file-mode policy for every output (JSON, CSV, Markdown, SVG): outputs are ordinary
 //! shareable files: 0644 on unix, whatever the umask, rather than the 0600 of a temporary
-//! file.
+//! file. Plots come here as SVG text from `gaitlab_plot` and are written by [`write_plot`].
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
+
+use gaitlab_plot::PlotError;
 
 /// An I/O failure on a named file.
 #[derive(Debug, thiserror::Error)]
@@ -22,6 +24,20 @@ pub enum FileError {
         path: PathBuf,
         source: std::io::Error,
     },
+}
+
+/// Why a plot could not be written: its figure could not be drawn, or the file not
+/// written. Every message names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum PlotWriteError {
+    /// The figure's input cannot be drawn (e.g. a non-finite light position).
+    #[error("cannot plot {}: {what}", .path.display())]
+    Input { path: PathBuf, what: String },
+    /// plotters failed while drawing into memory.
+    #[error("cannot render plot {}: {message}", .path.display())]
+    Render { path: PathBuf, message: String },
+    #[error(transparent)]
+    File(#[from] FileError),
 }
 
 /// Read a whole UTF-8 file.
@@ -56,6 +72,23 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
             .map_err(err)?;
     }
     tmp.persist(path).map_err(|e| err(e.error))?;
+    Ok(())
+}
+
+/// Write the SVG a `gaitlab_plot` figure returned to `path` (as [`write_atomic`]), or
+/// name `path` in the figure's error; nothing is written then.
+pub fn write_plot(path: &Path, svg: Result<String, PlotError>) -> Result<(), PlotWriteError> {
+    let svg = svg.map_err(|e| match e {
+        PlotError::Input { what } => PlotWriteError::Input {
+            path: path.to_path_buf(),
+            what,
+        },
+        PlotError::Render { message } => PlotWriteError::Render {
+            path: path.to_path_buf(),
+            message,
+        },
+    })?;
+    write_atomic(path, svg.as_bytes())?;
     Ok(())
 }
 
@@ -107,5 +140,66 @@ mod tests {
         std::fs::set_permissions(&json, std::fs::Permissions::from_mode(0o600)).unwrap();
         write_atomic(&json, b"[]").unwrap();
         assert_eq!(mode(&json), 0o644, "{:o}", mode(&json));
+        let svg = dir.path().join("plot.svg");
+        write_plot(&svg, Ok("<svg/>".into())).unwrap();
+        assert_eq!(mode(&svg), 0o644, "{:o}", mode(&svg));
+    }
+
+    #[test]
+    fn write_plot_replaces_the_file_with_the_svg_and_leaves_no_temporaries() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("fig.svg");
+        std::fs::write(&p, "old").unwrap();
+        let svg = gaitlab_plot::rule_history("new title", &[]).unwrap();
+        assert!(svg.contains("new title"));
+        write_plot(&p, Ok(svg.clone())).unwrap();
+        assert_eq!(read_to_string(&p).unwrap(), svg);
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, vec![std::ffi::OsString::from("fig.svg")]);
+    }
+
+    #[test]
+    fn plot_errors_name_the_file_and_write_nothing() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("bad.svg");
+        let figure = gaitlab_plot::trajectories("t", &[], (f64::NAN, 0.0), 0.2);
+        let e = write_plot(&p, figure).unwrap_err();
+        assert!(matches!(e, PlotWriteError::Input { .. }), "{e:?}");
+        let message = e.to_string();
+        assert!(
+            message.starts_with(&format!("cannot plot {}: light", p.display())),
+            "{message}"
+        );
+        let failed = Err(PlotError::Render {
+            message: "the pen broke".into(),
+        });
+        let e = write_plot(&p, failed).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            format!("cannot render plot {}: the pen broke", p.display())
+        );
+        assert!(!p.exists());
+    }
+
+    #[test]
+    fn plot_write_errors_name_the_path_and_leave_no_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let blocker = dir.path().join("file");
+        std::fs::write(&blocker, "x").unwrap();
+        let p = blocker.join("calibration.svg");
+        let e = write_plot(&p, Ok("<svg/>".into())).unwrap_err();
+        assert!(
+            matches!(e, PlotWriteError::File(FileError::Write { .. })),
+            "{e:?}"
+        );
+        assert!(
+            e.to_string()
+                .starts_with(&format!("cannot write {}: ", p.display())),
+            "{e}"
+        );
+        assert!(!p.exists());
     }
 }

@@ -3,11 +3,11 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::files::{self, FileError};
+use crate::files::{self, FileError, PlotWriteError};
 use crate::learning::{summarize, LearningRun, RunSummary};
 use crate::ruleset::{RuleSetError, RuleSetFile};
 use gaitlab_core::action::Command;
-use gaitlab_plot::plot::{self, PlotError, Trajectory};
+use gaitlab_plot::{self as plot, Trajectory};
 
 /// Why a run's outputs could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -17,7 +17,7 @@ pub enum OutputError {
     #[error(transparent)]
     RuleSet(#[from] RuleSetError),
     #[error(transparent)]
-    Plot(#[from] PlotError),
+    Plot(#[from] PlotWriteError),
     #[error("cannot encode {path} as CSV: {source}")]
     Csv { path: PathBuf, source: csv::Error },
 }
@@ -79,15 +79,13 @@ pub fn write_run(
     write_csv(&dir.join("steps.csv"), &run.steps)?;
 
     let tag = format!("seed {}", run.seed);
-    plot::learning_history(
+    files::write_plot(
         &dir.join("learning.svg"),
-        &format!("Learning history ({tag})"),
-        &run.history,
+        plot::learning_history(&format!("Learning history ({tag})"), &run.history),
     )?;
-    plot::rule_history(
+    files::write_plot(
         &dir.join("rules.svg"),
-        &format!("Rule reproduction history ({tag})"),
-        &run.history,
+        plot::rule_history(&format!("Rule reproduction history ({tag})"), &run.history),
     )?;
     let last: Vec<Command> = run
         .steps
@@ -95,10 +93,12 @@ pub fn write_run(
         .filter(|s| s.episode == episodes)
         .map(|s| s.command)
         .collect();
-    plot::gait_diagram(
+    files::write_plot(
         &dir.join("gait.svg"),
-        &format!("Leg action history, episode {episodes} ({tag})"),
-        &last,
+        plot::gait_diagram(
+            &format!("Leg action history, episode {episodes} ({tag})"),
+            &last,
+        ),
     )?;
     let wanted: Vec<usize> = if trajectory_episodes.is_empty() {
         default_trajectory_episodes(episodes)
@@ -111,12 +111,14 @@ pub fn write_run(
         .map(|&e| episode_trajectory(run, e))
         .collect();
     let t = &run.params.task;
-    plot::trajectories(
+    files::write_plot(
         &dir.join("trajectories.svg"),
-        &format!("Trajectories ({tag})"),
-        &trajs,
-        (t.light_x, t.light_y),
-        t.goal_radius,
+        plot::trajectories(
+            &format!("Trajectories ({tag})"),
+            &trajs,
+            (t.light_x, t.light_y),
+            t.goal_radius,
+        ),
     )?;
     Ok((summary, file))
 }

@@ -7,6 +7,7 @@ use std::path::Path;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+use crate::files;
 use crate::outputs::{write_csv, OutputError};
 use crate::ruleset::RuleSetFile;
 use gaitlab_boat::boat::BoatModel;
@@ -14,7 +15,7 @@ use gaitlab_core::history::{EpisodeRecord, StepRecord};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::task::TaskParams;
 use gaitlab_lcs::episode::{run_episode, Mode};
-use gaitlab_plot::plot::{self, Trajectory};
+use gaitlab_plot::{self as plot, Trajectory};
 
 /// The outcome of one trial.
 #[derive(Clone, Debug)]
@@ -53,23 +54,27 @@ pub fn run_boat_trial(file: &RuleSetFile, robot: &RobotSpec, mode: Mode, seed: u
 pub fn write_trial(dir: &Path, trial: &Trial, task: &TaskParams) -> Result<(), OutputError> {
     write_csv(&dir.join("steps.csv"), &trial.steps)?;
     let commands: Vec<_> = trial.steps.iter().map(|s| s.command).collect();
-    plot::gait_diagram(
+    files::write_plot(
         &dir.join("gait.svg"),
-        &format!("Leg action history, trial (seed {})", trial.seed),
-        &commands,
+        plot::gait_diagram(
+            &format!("Leg action history, trial (seed {})", trial.seed),
+            &commands,
+        ),
     )?;
     let start = task.start_pose();
     let mut points = vec![(start.x, start.y)];
     points.extend(trial.steps.iter().map(|s| (s.x, s.y)));
-    plot::trajectories(
+    files::write_plot(
         &dir.join("trajectory.svg"),
-        &format!("Trial trajectory (seed {})", trial.seed),
-        &[Trajectory {
-            label: "trial".into(),
-            points,
-        }],
-        (task.light_x, task.light_y),
-        task.goal_radius,
+        plot::trajectories(
+            &format!("Trial trajectory (seed {})", trial.seed),
+            &[Trajectory {
+                label: "trial".into(),
+                points,
+            }],
+            (task.light_x, task.light_y),
+            task.goal_radius,
+        ),
     )?;
     Ok(())
 }

@@ -28,7 +28,7 @@ use gaitlab_core::task::TaskParams;
 use gaitlab_lcs::episode::{run_episode, Mode};
 use gaitlab_physics::overrides::Overrides;
 use gaitlab_physics::physics::{CommandOutcome, PhysicsError, PhysicsModel, PhysicsParams};
-use gaitlab_plot::plot::{self, Trajectory};
+use gaitlab_plot::{self as plot, Trajectory};
 
 /// Schema tag of the vetting report.
 pub const SCHEMA: &str = "gaitlab.vetting/1";
@@ -695,16 +695,20 @@ pub fn write_vetting(dir: &Path, v: &Vetting, task: &TaskParams) -> Result<(), O
     let first: Vec<&VetStep> = v.steps.iter().filter(|s| s.trial == 1).collect();
     let angles: Vec<[f64; N_JOINTS]> = first.iter().map(|s| s.observation.joints_deg).collect();
     let seed = v.report.parameters.seed;
-    plot::leg_angles(
+    files::write_plot(
         &dir.join("leg_angles.svg"),
-        &format!("Leg angles on the physics model, trial 1 (seed {seed})"),
-        &angles,
+        plot::leg_angles(
+            &format!("Leg angles on the physics model, trial 1 (seed {seed})"),
+            &angles,
+        ),
     )?;
     let commands: Vec<Command> = first.iter().map(|s| s.record.command).collect();
-    plot::gait_diagram(
+    files::write_plot(
         &dir.join("gait.svg"),
-        &format!("Leg action history on the physics model, trial 1 (seed {seed})"),
-        &commands,
+        plot::gait_diagram(
+            &format!("Leg action history on the physics model, trial 1 (seed {seed})"),
+            &commands,
+        ),
     )?;
     let trajs: Vec<Trajectory> = v
         .report
@@ -725,12 +729,14 @@ pub fn write_vetting(dir: &Path, v: &Vetting, task: &TaskParams) -> Result<(), O
             }
         })
         .collect();
-    plot::trajectories(
+    files::write_plot(
         &dir.join("trajectory.svg"),
-        &format!("Trajectory on the physics model (seed {seed})"),
-        &trajs,
-        (task.light_x, task.light_y),
-        task.goal_radius,
+        plot::trajectories(
+            &format!("Trajectory on the physics model (seed {seed})"),
+            &trajs,
+            (task.light_x, task.light_y),
+            task.goal_radius,
+        ),
     )?;
     Ok(())
 }
