@@ -18,7 +18,7 @@ use crate::outputs::{self, OutputError};
 use crate::vetting::{PhysicsTarget, TrialReport};
 use gaitlab_boat::boat::BoatParams;
 use gaitlab_core::stats::median;
-use gaitlab_plot::plot::{self, ArmBar};
+use gaitlab_plot::{self as plot, ArmBar};
 
 /// One arm's outcome.
 #[derive(Clone, Debug)]
@@ -214,11 +214,13 @@ pub fn run(
             ],
         })
         .collect();
-    plot::grouped_bars(
+    files::write_plot(
         &out.join("comparison.svg"),
-        &format!("{}: transfer rate to physics by boat model", exp.name),
-        "transfer rate",
-        &bars,
+        plot::grouped_bars(
+            &format!("{}: transfer rate to physics by boat model", exp.name),
+            "transfer rate",
+            &bars,
+        ),
     )
     .map_err(OutputError::from)?;
     Ok(c)
