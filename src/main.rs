@@ -1045,7 +1045,7 @@ fn deploy_cmd(a: DeployArgs) -> Result<()> {
     };
     let record = deploy::DeployRecord {
         rules: rules_label,
-        rules_sha256: gaitlab_lab::vetting::sha256_hex(&bytes),
+        rules_sha256: gaitlab_lab::provenance::sha256_hex(&bytes),
         report: a.report.as_ref().map(|p| p.display().to_string()),
         forced_unvetted: a.force_unvetted,
         port: if a.dry_run {

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::calibration::{Calibration, DesignSettings, Fit, Residuals, TransitionRow, Uncertainty};
 use crate::files::{self, FileError};
-use crate::vetting::Hashed;
+use crate::provenance::Hashed;
 use gaitlab_boat::boat::BoatParams;
 use gaitlab_physics::Overrides;
 

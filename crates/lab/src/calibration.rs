@@ -20,10 +20,11 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 use crate::boat_params::{BoatParamsError, BoatParamsFile, CalibrationRecord};
-use crate::experiment::parallel_map;
 use crate::files::{self, PlotWriteError};
 use crate::outputs::{self, OutputError};
-use crate::vetting::{sha256_hex, Hashed, PhysicsTarget};
+use crate::parallel::parallel_map;
+use crate::provenance::{sha256_hex, Hashed};
+use crate::vetting::PhysicsTarget;
 use gaitlab_boat::boat::{
     motion, side_force, transition_supports, BoatParams, SideCounts, TurnConvention,
 };

@@ -10,8 +10,9 @@ use std::sync::Arc;
 use rand::RngCore;
 use serde::Serialize;
 
+use crate::provenance::sha256_hex;
 use crate::ruleset::RuleSetFile;
-use crate::vetting::{sha256_hex, VetReport};
+use crate::vetting::VetReport;
 use gaitlab_core::action::{Command, N_JOINTS};
 use gaitlab_core::body::{Body, Observation, Pose};
 use gaitlab_servo::serial_robot::Cycle;

@@ -8,7 +8,6 @@
 //! calibrated on physics, calibrated with noise, ...) and a comparison table sums them up.
 
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 
 use serde::{Deserialize, Serialize};
 
@@ -18,6 +17,7 @@ use crate::family::Family;
 use crate::files::{self, FileError};
 use crate::learning::{learn, LearningParams, LearningRun, RunSummary};
 use crate::outputs::{self, OutputError};
+use crate::parallel::parallel_map;
 use crate::ruleset::RuleSetFile;
 use crate::vetting::{self, PhysicsTarget, TrialReport, VetReport, VetSettings, Vetting};
 use gaitlab_boat::boat::BoatParams;
@@ -401,39 +401,6 @@ pub fn overrides_label(o: &Overrides) -> String {
         .filter_map(|(n, _)| o.get(n).map(|v| format!("{n}={v:.3}")))
         .collect::<Vec<_>>()
         .join(" ")
-}
-
-/// Apply `f` to every item on up to `available_parallelism` threads; results keep the
-/// items' order, so the outcome does not depend on scheduling.
-pub fn parallel_map<T: Sync, R: Send>(items: &[T], f: &(dyn Fn(&T) -> R + Sync)) -> Vec<R> {
-    let threads = std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1)
-        .min(items.len())
-        .max(1);
-    let next = Mutex::new(0usize);
-    let results: Mutex<Vec<Option<R>>> = Mutex::new((0..items.len()).map(|_| None).collect());
-    std::thread::scope(|scope| {
-        for _ in 0..threads {
-            scope.spawn(|| loop {
-                let i = {
-                    let mut n = next.lock().expect("no worker panics holding the lock");
-                    let i = *n;
-                    *n += 1;
-                    i
-                };
-                let Some(item) = items.get(i) else { break };
-                let r = f(item);
-                results.lock().expect("no worker panics holding the lock")[i] = Some(r);
-            });
-        }
-    });
-    results
-        .into_inner()
-        .expect("workers finished")
-        .into_iter()
-        .map(|r| r.expect("every item was processed"))
-        .collect()
 }
 
 /// The learning part of the protocol: one run per seed, in parallel, no outputs.

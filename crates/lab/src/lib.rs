@@ -13,6 +13,8 @@ pub mod family;
 pub mod files;
 pub mod learning;
 pub mod outputs;
+pub mod parallel;
+pub mod provenance;
 pub mod ruleset;
 pub mod trial;
 pub mod vetting;

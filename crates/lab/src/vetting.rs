@@ -14,11 +14,11 @@ use std::path::Path;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
 
-use crate::experiment::parallel_map;
 use crate::files;
 use crate::outputs::OutputError;
+use crate::parallel::parallel_map;
+use crate::provenance::{sha256_hex, Hashed};
 use crate::ruleset::RuleSetFile;
 use gaitlab_boat::boat::BoatParams;
 use gaitlab_core::action::{Command, N_JOINTS, N_LEGS};
@@ -103,16 +103,6 @@ impl PhysicsTarget<'_> {
             self.physics.clone(),
         )
     }
-}
-
-/// A file with its SHA-256.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Hashed {
-    /// Path or label of the file.
-    pub source: String,
-    /// SHA-256 of its bytes, lowercase hex.
-    pub sha256: String,
 }
 
 /// Everything besides the rule set and the URDF that decided the outcome.
@@ -335,14 +325,6 @@ pub struct VetStep {
 pub struct Vetting {
     pub report: VetReport,
     pub steps: Vec<VetStep>,
-}
-
-/// SHA-256 of bytes, lowercase hex.
-pub fn sha256_hex(bytes: &[u8]) -> String {
-    Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
 }
 
 /// Records every observation the physics model reports, with its outcome.

@@ -5,9 +5,10 @@ use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::task::TaskParams;
 use gaitlab_lab::learning::{learn, summarize, LearningParams};
+use gaitlab_lab::provenance::sha256_hex;
 use gaitlab_lab::ruleset::RuleSetFile;
 use gaitlab_lab::vetting::{
-    sha256_hex, vet, write_vetting, PhysicsTarget, VetReport, VetSettings, Vetting, SCHEMA,
+    vet, write_vetting, PhysicsTarget, VetReport, VetSettings, Vetting, SCHEMA,
 };
 use gaitlab_lcs::episode::Mode;
 use gaitlab_physics::Overrides;
