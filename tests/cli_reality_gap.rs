@@ -8,7 +8,7 @@ use common::*;
 use std::path::Path;
 use std::process::Output;
 
-use gaitlab_lab::boat_params::BoatParamsFile;
+use gaitlab_lab::calibration::params_file::BoatParamsFile;
 use gaitlab_lab::experiment::ExperimentFile;
 
 fn calibrate(out: &Path) -> Output {

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::boat_params::{self, BoatParamsError};
+use crate::calibration::params_file::{self as boat_params, BoatParamsError};
 use crate::calibration::{CalibrationError, DesignSettings};
 use crate::family::Family;
 use crate::files::{self, FileError};

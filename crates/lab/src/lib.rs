@@ -3,7 +3,6 @@
 //! sweeps and comparisons, deploy, provenance (hashes) and the one place that writes
 //! files.
 
-pub mod boat_params;
 pub mod calibration;
 pub mod comparison;
 pub mod crosscheck;

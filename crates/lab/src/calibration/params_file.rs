@@ -7,7 +7,9 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::calibration::{Calibration, DesignSettings, Fit, Residuals, TransitionRow, Uncertainty};
+use crate::calibration::design::DesignSettings;
+use crate::calibration::fit::{Fit, Uncertainty};
+use crate::calibration::residuals::{Calibration, Residuals, TransitionRow};
 use crate::files::{self, FileError};
 use crate::provenance::Hashed;
 use gaitlab_boat::boat::BoatParams;

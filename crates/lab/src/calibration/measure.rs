@@ -1,0 +1,51 @@
+//! Measuring the designed transitions on the physics model, each from a settled stance,
+//! in the starting body frame.
+
+use crate::parallel::parallel_map;
+use crate::vetting::PhysicsTarget;
+use gaitlab_core::body::{Body, Pose};
+use gaitlab_physics::PhysicsError;
+
+use crate::calibration::design::Transition;
+
+/// What the physics model did with one transition, in the starting body frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Measurement {
+    pub transition: Transition,
+    /// Forward displacement along the starting heading, cm (eq 21's Δv).
+    pub dv_cm: f64,
+    /// Sideways displacement, to the left, cm (the boat has none).
+    pub lateral_cm: f64,
+    /// Rotation, counter-clockwise positive, degrees (eq 22's Δθ).
+    pub dtheta_deg: f64,
+    /// The move ended statically unstable (left out of the fit).
+    pub fell: bool,
+}
+
+/// Execute every transition on the physics model, each on a fresh model settled in its
+/// `from` stance, in parallel; `on_done` is told after each. Results keep the design's
+/// order and do not depend on scheduling.
+pub fn measure(
+    target: &PhysicsTarget,
+    transitions: &[Transition],
+    on_done: &(dyn Fn() + Sync),
+) -> Result<Vec<Measurement>, PhysicsError> {
+    target.model()?; // a bad URDF or override fails before any thread starts
+    parallel_map(transitions, &|t: &Transition| {
+        let mut m = target.model()?;
+        let start = m.reset(&t.from, Pose::default())?.pose.unwrap_or_default();
+        let o = m.move_to(&t.to)?;
+        let end = o.pose.unwrap_or_default();
+        on_done();
+        let d = start.displacement_to(&end);
+        Ok(Measurement {
+            transition: t.clone(),
+            dv_cm: d.forward_cm,
+            lateral_cm: d.lateral_cm,
+            dtheta_deg: d.rotation_deg,
+            fell: !o.stable || m.last_outcome().fell,
+        })
+    })
+    .into_iter()
+    .collect()
+}

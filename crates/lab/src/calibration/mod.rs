@@ -1,0 +1,135 @@
+//! Calibration of the boat model against the physics model (the paper's closing problem:
+//! p, q, c_v, c_θ "must be established experimentally in advance"). A designed set of leg
+//! transitions is executed on the physics model, each from a settled stance; the body's
+//! forward displacement and rotation are measured in the starting body frame; and the
+//! boat's eqs (16)–(22) are fitted to them by least squares.
+//!
+//! The fit has a scale gauge: eq (18) is homogeneous in (p, q), so (p, q, c_v, c_θ) and
+//! (kp, kq, c_v/k, c_θ/k) predict exactly the same motion. Only p/q, c_v·q and c_θ·q are
+//! identifiable; q is held at the base parameters' value (the paper's 1.0) and p, c_v, c_θ
+//! are fitted. For a given ratio r = p/q the forces are fixed and c_v, c_θ have closed
+//! forms (one-parameter linear least squares each); r is found by a log-spaced grid
+//! search refined by golden section. The objective weighs both channels equally: the
+//! sum of each channel's squared residuals over its sum of squared measurements.
+//!
+//! Files: `design` (the transitions), `measure` (on physics), `fit` (least squares and
+//! bootstrap), `residuals` (the result and where the fit fails), `params_file` (the
+//! `--boat-params` file calibration writes and learning reads). The dependencies run one
+//! way: params_file -> residuals -> fit -> measure -> design.
+
+pub mod design;
+pub mod fit;
+pub mod measure;
+pub mod params_file;
+pub mod residuals;
+
+pub use design::{design, side_threshold, DesignSettings, Transition, PAPER_EXAMPLES};
+pub use fit::{bootstrap, fit, Fit, Sample, Spread, Uncertainty, RATIO_RANGE};
+pub use measure::{measure, Measurement};
+pub use params_file::{load_params, BoatParamsError, BoatParamsFile, CalibrationRecord};
+pub use residuals::{calibrate, Calibration, GroupResiduals, Residuals, TransitionRow};
+
+use std::path::Path;
+
+use crate::files::{self, PlotWriteError};
+use crate::outputs::{self, OutputError};
+use crate::provenance::{sha256_hex, Hashed};
+use crate::vetting::PhysicsTarget;
+use gaitlab_boat::boat::BoatParams;
+use gaitlab_physics::PhysicsError;
+use gaitlab_plot::{self as plot, PredictionPanel};
+
+/// Why a calibration could not be run or written.
+#[derive(Debug, thiserror::Error)]
+pub enum CalibrationError {
+    #[error(transparent)]
+    Physics(#[from] PhysicsError),
+    #[error(transparent)]
+    Params(#[from] BoatParamsError),
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    #[error(transparent)]
+    Plot(#[from] PlotWriteError),
+}
+
+/// Design (on the robot `target` describes), measure on `target` and fit, from the `base`
+/// parameters (see [`calibrate`]);
+/// returns the calibration with the record of what was measured.
+pub fn run(
+    target: &PhysicsTarget,
+    base: &BoatParams,
+    settings: &DesignSettings,
+    on_done: &(dyn Fn() + Sync),
+) -> Result<(Calibration, CalibrationRecord), CalibrationError> {
+    settings
+        .validate()
+        .map_err(|message| PhysicsError::Params { message })?;
+    // The design's stability filter uses the robot measured, overrides included.
+    let (robot, model) = target.robot_and_model()?;
+    let physics = model.params().clone();
+    let transitions = design(&robot, settings);
+    let measured = measure(target, &transitions, on_done)?;
+    let mut c = calibrate(&measured, base);
+    c.uncertainty = bootstrap(&measured, base, settings.bootstrap, settings.seed);
+    let record = CalibrationRecord {
+        gaitlab_version: env!("CARGO_PKG_VERSION").into(),
+        urdf: Hashed {
+            source: target.urdf_label.into(),
+            sha256: sha256_hex(target.urdf_xml.as_bytes()),
+        },
+        overrides: target.overrides.clone(),
+        physics_sha256: sha256_hex(
+            serde_json::to_string(&physics)
+                .expect("physics parameters serialize")
+                .as_bytes(),
+        ),
+        design: settings.clone(),
+        fit: c.fit,
+        residuals: c.residuals.clone(),
+        uncertainty: c.uncertainty.clone(),
+    };
+    Ok((c, record))
+}
+
+/// Write the parameter file at `path`, and beside it `calibration.csv` (one row per
+/// transition) and `calibration.svg` (predicted against measured Δv and Δθ).
+pub fn write(
+    path: &Path,
+    c: &Calibration,
+    record: CalibrationRecord,
+) -> Result<(), CalibrationError> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    BoatParamsFile::from_calibration(c, record).write(path)?;
+    outputs::write_csv(&dir.join("calibration.csv"), &c.rows)?;
+    let fitted: Vec<&TransitionRow> = c.rows.iter().filter(|r| !r.fell).collect();
+    let dv: Vec<(f64, f64)> = fitted
+        .iter()
+        .map(|r| (r.predicted_dv_cm, r.measured_dv_cm))
+        .collect();
+    let dt: Vec<(f64, f64)> = fitted
+        .iter()
+        .map(|r| (r.predicted_dtheta_deg, r.measured_dtheta_deg))
+        .collect();
+    files::write_plot(
+        &dir.join("calibration.svg"),
+        plot::prediction_scatter(
+            &format!(
+                "Boat fitted to physics: p = {:.3}, q = {}, c_v = {:.3}, c_θ = {:.3}",
+                c.params.p, c.params.q, c.params.c_v, c.params.c_theta
+            ),
+            &[
+                PredictionPanel {
+                    title: "forward displacement Δv",
+                    unit: "cm",
+                    points: &dv,
+                },
+                PredictionPanel {
+                    title: "rotation Δθ",
+                    unit: "°",
+                    points: &dt,
+                },
+            ],
+        ),
+    )?;
+    Ok(())
+}
