@@ -19,7 +19,7 @@ use crate::learning::{learn, LearningParams, LearningRun, RunSummary};
 use crate::outputs::{self, OutputError};
 use crate::parallel::parallel_map;
 use crate::ruleset::RuleSetFile;
-use crate::vetting::{self, PhysicsTarget, TrialReport, VetReport, VetSettings, Vetting};
+use crate::vetting::{self, PhysicsTarget, TrialReport, VetError, VetReport, VetSettings, Vetting};
 use gaitlab_boat::boat::BoatParams;
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::task::TaskParams;
@@ -143,6 +143,8 @@ pub enum ExperimentError {
     Output(#[from] OutputError),
     #[error(transparent)]
     Physics(#[from] PhysicsError),
+    #[error(transparent)]
+    Vet(#[from] VetError),
     #[error(transparent)]
     Override(#[from] OverrideError),
     #[error(transparent)]
@@ -434,7 +436,7 @@ fn vet_all(
     rules: &[(RuleSetFile, String)],
     target: &PhysicsTarget,
     on_command: &(dyn Fn() + Sync),
-) -> Result<Vec<Vetting>, PhysicsError> {
+) -> Result<Vec<Vetting>, VetError> {
     parallel_map(rules, &|(file, text): &(RuleSetFile, String)| {
         vetting::vet(
             file,
@@ -643,7 +645,7 @@ fn vet_family(
     rules: &[(RuleSetFile, String)],
     target: &PhysicsTarget,
     on_command: &(dyn Fn() + Sync),
-) -> Result<Vec<FamilyVet>, PhysicsError> {
+) -> Result<Vec<FamilyVet>, VetError> {
     let members = fam.members(&exp.set);
     let pairs: Vec<(usize, usize)> = (0..members.len())
         .flat_map(|j| (0..rules.len()).map(move |i| (j, i)))

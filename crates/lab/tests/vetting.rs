@@ -8,11 +8,11 @@ use gaitlab_lab::learning::{learn, summarize, LearningParams};
 use gaitlab_lab::provenance::sha256_hex;
 use gaitlab_lab::ruleset::RuleSetFile;
 use gaitlab_lab::vetting::{
-    vet, write_vetting, PhysicsTarget, VetReport, VetSettings, Vetting, SCHEMA,
+    vet, write_vetting, PhysicsTarget, VetError, VetReport, VetSettings, Vetting, SCHEMA,
 };
 use gaitlab_lcs::episode::Mode;
 use gaitlab_physics::Overrides;
-use gaitlab_physics::{PhysicsError, PhysicsParams};
+use gaitlab_physics::PhysicsParams;
 use std::path::Path;
 
 /// A rule set learned on the boat, as `learn` would save it, with its JSON text.
@@ -43,7 +43,7 @@ fn vet_with(
     text: &str,
     overrides: &Overrides,
     settings: &VetSettings,
-) -> Result<Vetting, PhysicsError> {
+) -> Result<Vetting, VetError> {
     let physics = PhysicsParams::default();
     let target = PhysicsTarget {
         urdf_xml: OCT1B_URDF,

@@ -42,6 +42,8 @@ use gaitlab_plot::{self as plot, PredictionPanel};
 /// Why a calibration could not be run or written.
 #[derive(Debug, thiserror::Error)]
 pub enum CalibrationError {
+    #[error("invalid calibration settings: {0}")]
+    Settings(String),
     #[error(transparent)]
     Physics(#[from] PhysicsError),
     #[error(transparent)]
@@ -61,9 +63,7 @@ pub fn run(
     settings: &DesignSettings,
     on_done: &(dyn Fn() + Sync),
 ) -> Result<(Calibration, CalibrationRecord), CalibrationError> {
-    settings
-        .validate()
-        .map_err(|message| PhysicsError::Params { message })?;
+    settings.validate().map_err(CalibrationError::Settings)?;
     // The design's stability filter uses the robot measured, overrides included.
     let (robot, model) = target.robot_and_model()?;
     let physics = model.params().clone();

@@ -1,0 +1,27 @@
+//! Vetting (docs/decisions.md §1, §6): a learned rule set's trial motion on the physics model,
+//! the verdict, and the vetting report that deployment checks.
+//!
+//! "During the trial motion the robot is governed by the same classifier system with the
+//! same parameters" (paper §5): each trial starts from the rule set as learned, runs the
+//! one episode loop on a [`PhysicsModel`] in the rule set's own arena, learning on (or
+//! frozen), and is scored on what the physics model saw: goal, falls, foot contacts,
+//! distance and heading drift. The report carries SHA-256 hashes of the exact rule set
+//! bytes, the URDF text and the parameters, so that a deployment can refuse anything that
+//! changed after vetting.
+//!
+//! Files: `settings` (what to vet, on which robot), `report` (the report and the step
+//! log), `prediction` (the boat's per-move error along the trials), `run` (the trials and
+//! their scores), `write` (the files). Dependencies run one way: write, run -> prediction
+//! -> report -> settings.
+
+pub mod prediction;
+pub mod report;
+pub mod run;
+pub mod settings;
+pub mod write;
+
+pub use prediction::{boat_prediction, BoatPrediction};
+pub use report::{ContactStats, TrialReport, Verdict, VetParameters, VetReport, VetStep, Vetting};
+pub use run::{vet, vet_with_boat, VetError};
+pub use settings::{PhysicsTarget, VetSettings, SCHEMA, VERDICT_RULE};
+pub use write::write_vetting;

@@ -1,0 +1,191 @@
+//! How well a boat model predicts the physics trials, move by move (`boat_prediction`;
+//! not part of the verdict).
+
+use serde::{Deserialize, Serialize};
+
+use crate::vetting::report::VetStep;
+use gaitlab_boat::boat::BoatParams;
+use gaitlab_core::body::Pose;
+use gaitlab_core::task::TaskParams;
+
+/// The boat model's per-move prediction error over every stable move of the trials:
+/// eqs (16)–(22) from the configuration before to the one commanded, against the body's
+/// measured displacement and rotation in the frame it started the move in.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoatPrediction {
+    /// Where the parameters came from: "rule set" (the boat it learned on) or a file.
+    pub source: String,
+    pub p: f64,
+    pub q: f64,
+    pub c_v: f64,
+    pub c_theta: f64,
+    pub moves: usize,
+    pub rms_error_dv_cm: f64,
+    pub rms_error_dtheta_deg: f64,
+    /// Measured sideways motion, which the boat never predicts.
+    pub rms_lateral_cm: f64,
+    /// Mean predicted minus measured Δv and Δθ: a boat that overestimates is positive.
+    pub mean_error_dv_cm: f64,
+    pub mean_error_dtheta_deg: f64,
+}
+
+/// Squared and signed errors of the boat's predictions over one trial's stable moves.
+#[derive(Clone, Copy, Debug, Default)]
+struct PredictionSums {
+    n: usize,
+    sq_v: f64,
+    sq_t: f64,
+    sq_lat: f64,
+    sum_v: f64,
+    sum_t: f64,
+}
+
+fn prediction_sums(steps: &[VetStep], task: &TaskParams, boat: &BoatParams) -> PredictionSums {
+    let mut acc = PredictionSums::default();
+    let mut prev_cmd = task.start_command;
+    let mut prev = task.start_pose();
+    for s in steps {
+        let now = Pose {
+            x: s.record.x,
+            y: s.record.y,
+            theta: s.record.theta,
+        };
+        if s.observation.stable {
+            let m = gaitlab_boat::boat::motion(&prev_cmd, &s.record.command, boat);
+            let d = prev.displacement_to(&now);
+            let (ev, et) = (m.dv_cm - d.forward_cm, m.dtheta_deg - d.rotation_deg);
+            acc.n += 1;
+            acc.sq_v += ev * ev;
+            acc.sq_t += et * et;
+            acc.sq_lat += d.lateral_cm * d.lateral_cm;
+            acc.sum_v += ev;
+            acc.sum_t += et;
+            prev_cmd = s.record.command;
+        }
+        // After a fall the robot is set back; the next move starts where it was put.
+        prev = now;
+    }
+    acc
+}
+
+/// The boat's prediction error over all trials of a vetting.
+pub fn boat_prediction(
+    steps: &[VetStep],
+    task: &TaskParams,
+    boat: &BoatParams,
+    source: &str,
+) -> BoatPrediction {
+    let mut a = PredictionSums::default();
+    for trial in steps.chunk_by(|x, y| x.trial == y.trial) {
+        let t = prediction_sums(trial, task, boat);
+        a.n += t.n;
+        a.sq_v += t.sq_v;
+        a.sq_t += t.sq_t;
+        a.sq_lat += t.sq_lat;
+        a.sum_v += t.sum_v;
+        a.sum_t += t.sum_t;
+    }
+    let n = a.n.max(1) as f64;
+    BoatPrediction {
+        source: source.into(),
+        p: boat.p,
+        q: boat.q,
+        c_v: boat.c_v,
+        c_theta: boat.c_theta,
+        moves: a.n,
+        rms_error_dv_cm: (a.sq_v / n).sqrt(),
+        rms_error_dtheta_deg: (a.sq_t / n).sqrt(),
+        rms_lateral_cm: (a.sq_lat / n).sqrt(),
+        mean_error_dv_cm: a.sum_v / n,
+        mean_error_dtheta_deg: a.sum_t / n,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use gaitlab_core::action::Command;
+    use gaitlab_core::body::Body;
+    use gaitlab_core::history::StepRecord;
+    use gaitlab_physics::CommandOutcome;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    /// A trial log whose poses are exactly what the boat `truth` does, with a fall.
+    fn boat_steps(truth: &BoatParams, task: &TaskParams) -> Vec<VetStep> {
+        let mut b = gaitlab_boat::boat::BoatModel::new(
+            gaitlab_core::robot::RobotSpec::oct1b(),
+            truth.clone(),
+        );
+        b.reset(&task.start_command, task.start_pose()).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        ["22222222", "11113333", "11112222", "22221111", "13133131"]
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let command: Command = c.parse().unwrap();
+                let o = b.execute(&command, &mut rng).unwrap();
+                let p = o.pose.unwrap();
+                VetStep {
+                    trial: 1,
+                    record: StepRecord {
+                        episode: 1,
+                        step: i + 1,
+                        command,
+                        winner: 0,
+                        x: p.x,
+                        y: p.y,
+                        theta: p.theta,
+                        payoff: 0.0,
+                        stable: o.stable,
+                    },
+                    observation: o,
+                    outcome: CommandOutcome::default(),
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn boat_prediction_is_exact_for_the_boat_itself_and_measures_a_wrong_one() {
+        let task = TaskParams::default();
+        let truth = BoatParams::default();
+        let steps = boat_steps(&truth, &task);
+        assert!(!steps[1].observation.stable, "11113333 falls");
+        let p = boat_prediction(&steps, &task, &truth, "rule set");
+        assert_eq!(p.moves, 4, "the fall is not a move");
+        assert!(
+            p.rms_error_dv_cm < 1e-9 && p.rms_error_dtheta_deg < 1e-9,
+            "{p:?}"
+        );
+        assert!(p.rms_lateral_cm < 1e-9);
+        // A boat with twice the compliances predicts every move twice as far: the error
+        // of each move is the move itself.
+        let wrong = BoatParams {
+            c_v: 1.0,
+            c_theta: 1.74,
+            ..truth.clone()
+        };
+        let w = boat_prediction(&steps, &task, &wrong, "x.toml");
+        let mut sq_v = 0.0;
+        let mut sq_t = 0.0;
+        let mut prev = task.start_command;
+        for s in steps.iter().filter(|s| s.observation.stable) {
+            let m = gaitlab_boat::boat::motion(&prev, &s.record.command, &truth);
+            sq_v += m.dv_cm * m.dv_cm;
+            sq_t += m.dtheta_deg * m.dtheta_deg;
+            prev = s.record.command;
+        }
+        assert!(
+            (w.rms_error_dv_cm - (sq_v / 4.0).sqrt()).abs() < 1e-9,
+            "{w:?}"
+        );
+        assert!(
+            (w.rms_error_dtheta_deg - (sq_t / 4.0).sqrt()).abs() < 1e-9,
+            "{w:?}"
+        );
+        assert!(w.mean_error_dv_cm > 0.0 && w.rms_error_dv_cm > 3.9);
+        assert_eq!(w.source, "x.toml");
+    }
+}

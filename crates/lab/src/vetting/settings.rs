@@ -1,0 +1,82 @@
+//! How rule sets are vetted (`[vet]`), on which robot, and the verdict rule every report states.
+
+use serde::{Deserialize, Serialize};
+
+use gaitlab_lcs::episode::Mode;
+use gaitlab_physics::Overrides;
+use gaitlab_physics::{PhysicsError, PhysicsModel, PhysicsParams};
+
+/// Schema tag of the vetting report.
+pub const SCHEMA: &str = "gaitlab.vetting/1";
+
+/// The verdict rule, as stated in every report.
+pub const VERDICT_RULE: &str = "a trial passes when the robot reaches the goal within the \
+task's max_steps commands and no command ends in a fall (a configuration the physics model \
+finds statically unstable: tipped over, fewer than three feet in contact, or the centre of \
+mass outside their support polygon); the rule set passes when every trial passes";
+
+/// How rule sets are vetted (the `[vet]` table of an experiment file).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct VetSettings {
+    /// Vet the learned rule sets on the physics model at all. Default true.
+    pub enabled: bool,
+    /// Trials per rule set. Default 1 (the paper runs each rule set once on the robot).
+    pub trials: usize,
+    /// `learning` (default, as the paper) or `frozen`.
+    pub mode: Mode,
+    /// Seed of the trials' random streams. Default: the rule set's own seed. Trial k
+    /// (from 1) uses ChaCha8 stream k−1 of it, so trial 1 replays the boat trial's
+    /// random choices.
+    pub seed: Option<u64>,
+}
+
+impl Default for VetSettings {
+    fn default() -> Self {
+        VetSettings {
+            enabled: true,
+            trials: 1,
+            mode: Mode::Learning,
+            seed: None,
+        }
+    }
+}
+
+impl VetSettings {
+    /// Check ranges; the message names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.trials == 0 {
+            return Err("vet.trials must be at least 1".into());
+        }
+        Ok(())
+    }
+}
+
+/// The robot a rule set is vetted on: URDF text with where it came from, the `--set`
+/// overrides and the physics parameters (before overrides).
+#[derive(Clone, Copy, Debug)]
+pub struct PhysicsTarget<'a> {
+    pub urdf_xml: &'a str,
+    pub urdf_label: &'a str,
+    pub overrides: &'a Overrides,
+    pub physics: &'a PhysicsParams,
+}
+
+impl PhysicsTarget<'_> {
+    /// Build the physics model (checks the URDF, the overrides and the parameters).
+    pub fn model(&self) -> Result<PhysicsModel, PhysicsError> {
+        Ok(self.robot_and_model()?.1)
+    }
+
+    /// The robot spec of the overridden robot, with its physics model.
+    pub fn robot_and_model(
+        &self,
+    ) -> Result<(gaitlab_core::robot::RobotSpec, PhysicsModel), PhysicsError> {
+        PhysicsModel::with_overrides(
+            self.urdf_xml,
+            self.urdf_label,
+            self.overrides,
+            self.physics.clone(),
+        )
+    }
+}
