@@ -20,8 +20,10 @@ pub mod run;
 pub mod settings;
 pub mod write;
 
-pub use prediction::{boat_prediction, BoatPrediction};
-pub use report::{ContactStats, TrialReport, Verdict, VetParameters, VetReport, VetStep, Vetting};
+pub use prediction::boat_prediction;
+pub use report::{
+    BoatPrediction, ContactStats, TrialReport, Verdict, VetParameters, VetReport, VetStep, Vetting,
+};
 pub use run::{vet, vet_with_boat, VetError};
 pub use settings::{PhysicsTarget, VetSettings, SCHEMA, VERDICT_RULE};
 pub use write::write_vetting;

@@ -1,34 +1,10 @@
 //! How well a boat model predicts the physics trials, move by move (`boat_prediction`;
 //! not part of the verdict).
 
-use serde::{Deserialize, Serialize};
-
-use crate::vetting::report::VetStep;
+use crate::vetting::report::{BoatPrediction, VetStep};
 use gaitlab_boat::boat::BoatParams;
 use gaitlab_core::body::Pose;
 use gaitlab_core::task::TaskParams;
-
-/// The boat model's per-move prediction error over every stable move of the trials:
-/// eqs (16)–(22) from the configuration before to the one commanded, against the body's
-/// measured displacement and rotation in the frame it started the move in.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct BoatPrediction {
-    /// Where the parameters came from: "rule set" (the boat it learned on) or a file.
-    pub source: String,
-    pub p: f64,
-    pub q: f64,
-    pub c_v: f64,
-    pub c_theta: f64,
-    pub moves: usize,
-    pub rms_error_dv_cm: f64,
-    pub rms_error_dtheta_deg: f64,
-    /// Measured sideways motion, which the boat never predicts.
-    pub rms_lateral_cm: f64,
-    /// Mean predicted minus measured Δv and Δθ: a boat that overestimates is positive.
-    pub mean_error_dv_cm: f64,
-    pub mean_error_dtheta_deg: f64,
-}
 
 /// Squared and signed errors of the boat's predictions over one trial's stable moves.
 #[derive(Clone, Copy, Debug, Default)]

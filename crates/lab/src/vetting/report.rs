@@ -6,7 +6,6 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::provenance::{sha256_hex, Hashed};
-use crate::vetting::prediction::BoatPrediction;
 use crate::vetting::settings::SCHEMA;
 use gaitlab_core::action::N_LEGS;
 use gaitlab_core::body::Observation;
@@ -126,6 +125,28 @@ pub struct VetReport {
     /// (the reality gap along the trials). Not part of the verdict.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub boat_prediction: Option<BoatPrediction>,
+}
+
+/// The boat model's per-move prediction error over every stable move of the trials:
+/// eqs (16)–(22) from the configuration before to the one commanded, against the body's
+/// measured displacement and rotation in the frame it started the move in.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoatPrediction {
+    /// Where the parameters came from: "rule set" (the boat it learned on) or a file.
+    pub source: String,
+    pub p: f64,
+    pub q: f64,
+    pub c_v: f64,
+    pub c_theta: f64,
+    pub moves: usize,
+    pub rms_error_dv_cm: f64,
+    pub rms_error_dtheta_deg: f64,
+    /// Measured sideways motion, which the boat never predicts.
+    pub rms_lateral_cm: f64,
+    /// Mean predicted minus measured Δv and Δθ: a boat that overestimates is positive.
+    pub mean_error_dv_cm: f64,
+    pub mean_error_dtheta_deg: f64,
 }
 
 /// One command of a trial on the physics model (the step log).
