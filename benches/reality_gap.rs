@@ -13,7 +13,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use gaitlab_boat::boat::BoatParams;
 use gaitlab_core::urdf;
 use gaitlab_lab::calibration;
-use gaitlab_lab::comparison;
+use gaitlab_lab::experiment::comparison;
 use gaitlab_lab::experiment::{learn_all, ExperimentFile};
 use gaitlab_lab::vetting::PhysicsTarget;
 

@@ -21,9 +21,17 @@ fn sha256_hex(bytes: &[u8]) -> String {
         .collect()
 }
 
+/// The binary under test: this build's, or `GAITLAB_GOLDEN_BIN` (an older build, to
+/// check a manifest entry against the code before a change).
+fn binary() -> PathBuf {
+    std::env::var_os("GAITLAB_GOLDEN_BIN")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_BIN_EXE_gaitlab")))
+}
+
 /// Run the binary in `cwd`; returns its stdout, after checking the exit code.
 fn run(cwd: &Path, args: &[&str], code: i32) -> Vec<u8> {
-    let o = Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+    let o = Command::new(binary())
         .current_dir(cwd)
         .args(args)
         .output()
@@ -94,11 +102,9 @@ fn every_output_matches_the_golden_manifest() {
     let d = dir.path();
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     std::fs::copy(root.join("experiments/paper.toml"), d.join("paper.toml")).unwrap();
-    std::fs::copy(
-        root.join("tests/golden/reality-gap-small.toml"),
-        d.join("reality-gap-small.toml"),
-    )
-    .unwrap();
+    for f in ["reality-gap-small.toml", "sweep-small.toml"] {
+        std::fs::copy(root.join("tests/golden").join(f), d.join(f)).unwrap();
+    }
     let mut hashes = BTreeMap::new();
     let mut stdout = |name: &str, bytes: Vec<u8>| {
         hashes.insert(format!("stdout/{name}"), sha256_hex(&bytes));
@@ -116,6 +122,17 @@ fn every_output_matches_the_golden_manifest() {
             "reality-gap-small.toml",
             "--out",
             "out/reality-gap-small",
+            "--quiet",
+        ],
+        0,
+    );
+    run(
+        d,
+        &[
+            "experiment",
+            "sweep-small.toml",
+            "--out",
+            "out/sweep-small",
             "--quiet",
         ],
         0,

@@ -4,7 +4,6 @@
 //! files.
 
 pub mod calibration;
-pub mod comparison;
 pub mod crosscheck;
 pub mod deploy;
 pub mod experiment;

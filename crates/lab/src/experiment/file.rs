@@ -1,0 +1,324 @@
+//! The experiment file (TOML in `experiments/`): every field optional, the defaults
+//! the paper's protocol; arms, sweeps and families as tables.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::calibration::params_file::{self as boat_params, BoatParamsError};
+use crate::calibration::{CalibrationError, DesignSettings};
+use crate::family::Family;
+use crate::files::{self, FileError};
+use crate::learning::LearningParams;
+use crate::outputs::OutputError;
+use crate::vetting::{VetError, VetSettings};
+use gaitlab_boat::boat::BoatParams;
+use gaitlab_core::robot::RobotSpec;
+use gaitlab_core::task::TaskParams;
+use gaitlab_core::urdf::UrdfError;
+use gaitlab_lcs::classifier::ClassifierParams;
+use gaitlab_physics::overrides::{self, OverrideError, Overrides};
+use gaitlab_physics::{PhysicsError, PhysicsParams};
+
+/// An experiment file. Every field is optional; the defaults are the paper's protocol.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ExperimentFile {
+    /// Name, used in titles and as the default output directory `results/<name>`.
+    /// Default "experiment".
+    pub name: String,
+    /// One learning run per seed. Default 1..=10 (the paper's ten runs).
+    pub seeds: Vec<u64>,
+    /// Episodes per run. Default 90 (the paper keeps the rules after the 90th episode).
+    pub episodes: usize,
+    /// Robot description, relative to the experiment file. Default: the embedded
+    /// `models/oct1b.urdf`.
+    pub urdf: Option<PathBuf>,
+    /// Episodes whose trajectories each run plots (Fig 10). Default: first, middle, last.
+    pub trajectory_episodes: Vec<usize>,
+    /// Classifier system parameters (§2, §5).
+    pub classifier: ClassifierParams,
+    /// Boat model parameters (§4).
+    pub boat: BoatParams,
+    /// Arena and episode rules.
+    pub task: TaskParams,
+    /// Physics model the rule sets are vetted on.
+    pub physics: PhysicsParams,
+    /// How the learned rule sets are vetted.
+    pub vet: VetSettings,
+    /// Model overrides for vetting, as `--set NAME=VALUE` (e.g. `friction = 0.5`): the
+    /// boat learns on the URDF as given, the physics model the rule sets are vetted on is
+    /// the tweaked robot. Default: none.
+    pub set: Overrides,
+    /// Vet again for every value of one parameter. Default: no sweep.
+    pub sweep: Option<Sweep>,
+    /// Vet each rule set on a family of perturbed robots too. Default: none.
+    pub family: Option<Family>,
+    /// How arms with `calibrate = true` calibrate the boat on the nominal physics robot
+    /// (as `gaitlab calibrate`). Default: 240 transitions, seed 1, 2 cm margin.
+    pub calibration: DesignSettings,
+    /// Arms of a comparison: each runs every seed with its own boat model and is vetted
+    /// the same way. Default: none (one arm, the `[boat]` table).
+    #[serde(rename = "arm")]
+    pub arms: Vec<Arm>,
+}
+
+/// One arm of a comparison (`[[arm]]`): a boat model to learn on.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Arm {
+    /// Name, used in the table and as the output subdirectory.
+    pub name: String,
+    /// The arm's boat parameters, as the `[boat]` table (unset fields take the paper's
+    /// values). Default: the experiment's `[boat]`.
+    #[serde(default)]
+    pub boat: Option<BoatParams>,
+    /// A boat parameter file (relative to the experiment file) instead of `boat`.
+    #[serde(default)]
+    pub boat_params: Option<PathBuf>,
+    /// Replace p, c_v and c_θ of the arm's boat by a calibration on the nominal physics
+    /// robot, run before learning (`[calibration]`). Default false.
+    #[serde(default)]
+    pub calibrate: bool,
+    /// With `calibrate`: set the per-step noise (`dv_sd_cm`, `dtheta_sd_deg`,
+    /// `lateral_sd_cm`) to the calibration's RMS residuals, the model error measured, so
+    /// that the boat is no more certain than it is right. Default false.
+    #[serde(default)]
+    pub noise_from_residuals: bool,
+}
+
+/// A sweep of one `--set` parameter: the learned rule sets are vetted once per value.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sweep {
+    /// A `--set` name: friction, body_mass, leg_scale, effort, velocity, kp, kd.
+    pub parameter: String,
+    /// The values, in the parameter's units.
+    pub values: Vec<f64>,
+}
+
+impl Default for ExperimentFile {
+    fn default() -> Self {
+        ExperimentFile {
+            name: "experiment".into(),
+            seeds: (1..=10).collect(),
+            episodes: 90,
+            urdf: None,
+            trajectory_episodes: Vec::new(),
+            classifier: ClassifierParams::default(),
+            boat: BoatParams::default(),
+            task: TaskParams::default(),
+            physics: PhysicsParams::default(),
+            vet: VetSettings::default(),
+            set: Overrides::default(),
+            sweep: None,
+            family: None,
+            calibration: DesignSettings::default(),
+            arms: Vec::new(),
+        }
+    }
+}
+
+/// Why an experiment could not be loaded or run.
+#[derive(Debug, thiserror::Error)]
+pub enum ExperimentError {
+    #[error(transparent)]
+    File(#[from] FileError),
+    #[error("{path}: {message}")]
+    Toml { path: PathBuf, message: String },
+    #[error("{path}: {message}")]
+    Invalid { path: PathBuf, message: String },
+    #[error(transparent)]
+    Urdf(#[from] UrdfError),
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    #[error(transparent)]
+    Physics(#[from] PhysicsError),
+    #[error(transparent)]
+    Vet(#[from] VetError),
+    #[error(transparent)]
+    Override(#[from] OverrideError),
+    #[error(transparent)]
+    Calibration(#[from] CalibrationError),
+    #[error(transparent)]
+    BoatParams(#[from] BoatParamsError),
+}
+
+impl ExperimentFile {
+    /// Parse an experiment document; `path` names it in errors.
+    pub fn from_toml(text: &str, path: &Path) -> Result<Self, ExperimentError> {
+        let file: ExperimentFile = toml::from_str(text).map_err(|e| ExperimentError::Toml {
+            path: path.to_path_buf(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
+        // `load` reads an arm's `boat_params` into its `boat`; a file giving both is
+        // ambiguous.
+        if let Some(i) = file
+            .arms
+            .iter()
+            .position(|a| a.boat.is_some() && a.boat_params.is_some())
+        {
+            return Err(ExperimentError::Invalid {
+                path: path.to_path_buf(),
+                message: format!("arm[{i}]: give `boat` or `boat_params`, not both"),
+            });
+        }
+        file.validate()
+            .map_err(|message| ExperimentError::Invalid {
+                path: path.to_path_buf(),
+                message,
+            })?;
+        Ok(file)
+    }
+
+    /// Read an experiment file. A relative `urdf` is resolved against its directory.
+    pub fn load(path: &Path) -> Result<Self, ExperimentError> {
+        let text = files::read_to_string(path)?;
+        let mut file = Self::from_toml(&text, path)?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        if let Some(u) = &file.urdf {
+            if u.is_relative() {
+                file.urdf = Some(base.join(u));
+            }
+        }
+        for (i, arm) in file.arms.iter_mut().enumerate() {
+            if let Some(b) = &arm.boat_params {
+                let b = if b.is_relative() {
+                    base.join(b)
+                } else {
+                    b.clone()
+                };
+                // Read now, so that a bad file fails before any learning.
+                let params =
+                    boat_params::load_params(&b).map_err(|e| ExperimentError::Invalid {
+                        path: path.to_path_buf(),
+                        message: format!("arm[{i}].boat_params: {e}"),
+                    })?;
+                arm.boat = Some(params);
+                arm.boat_params = Some(b);
+            }
+        }
+        Ok(file)
+    }
+
+    /// Check ranges; the message names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.seeds.is_empty() {
+            return Err("seeds: at least one seed is needed".into());
+        }
+        let mut sorted = self.seeds.clone();
+        sorted.sort_unstable();
+        if sorted.windows(2).any(|w| w[0] == w[1]) {
+            return Err("seeds: each seed may appear once".into());
+        }
+        if self.episodes == 0 {
+            return Err("episodes must be at least 1".into());
+        }
+        if let Some(e) = self
+            .trajectory_episodes
+            .iter()
+            .find(|&&e| e == 0 || e > self.episodes)
+        {
+            return Err(format!(
+                "trajectory_episodes: episode {e} is outside 1..={}",
+                self.episodes
+            ));
+        }
+        self.learning_params().validate()?;
+        self.physics.validate()?;
+        self.vet.validate()?;
+        self.set.validate().map_err(|e| format!("set: {e}"))?;
+        if let Some(sw) = &self.sweep {
+            overrides::rule_of(&sw.parameter).map_err(|e| format!("sweep.parameter: {e}"))?;
+            if sw.values.is_empty() {
+                return Err("sweep.values: at least one value is needed".into());
+            }
+            let mut o = Overrides::default();
+            for v in &sw.values {
+                o.set(&sw.parameter, *v)
+                    .map_err(|e| format!("sweep.values: {e}"))?;
+            }
+        }
+        if let Some(f) = &self.family {
+            f.validate()?;
+        }
+        self.calibration.validate()?;
+        let mut names: Vec<&str> = Vec::new();
+        for (i, arm) in self.arms.iter().enumerate() {
+            let at = format!("arm[{i}]");
+            let ok_name = !arm.name.is_empty()
+                && arm
+                    .name
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || "-_.+".contains(c));
+            if !ok_name {
+                return Err(format!(
+                    "{at}.name must be non-empty letters, digits, '-', '_', '.', '+' (it names a directory), got {:?}",
+                    arm.name
+                ));
+            }
+            if names.contains(&arm.name.as_str()) {
+                return Err(format!("{at}.name: {:?} is used twice", arm.name));
+            }
+            names.push(&arm.name);
+            if let Some(b) = &arm.boat {
+                b.validate().map_err(|e| format!("{at}.{e}"))?;
+            }
+            if arm.noise_from_residuals && !arm.calibrate {
+                return Err(format!(
+                    "{at}.noise_from_residuals needs calibrate = true (the residuals come from the calibration)"
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The parameters a run uses.
+    pub fn learning_params(&self) -> LearningParams {
+        LearningParams {
+            classifier: self.classifier.clone(),
+            boat: self.boat.clone(),
+            task: self.task.clone(),
+        }
+    }
+
+    /// Load the robot this experiment names; returns it with a label for the outputs.
+    pub fn robot(&self) -> Result<(RobotSpec, String), ExperimentError> {
+        Ok(gaitlab_core::oct1b::robot_or_embedded(
+            self.urdf.as_deref(),
+        )?)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn empty_file_is_the_paper_protocol() {
+        let e = ExperimentFile::from_toml("", Path::new("x.toml")).unwrap();
+        assert_eq!(e.seeds, (1..=10).collect::<Vec<_>>());
+        assert_eq!(e.episodes, 90);
+        assert_eq!(e.classifier, ClassifierParams::default());
+    }
+
+    #[test]
+    fn unknown_fields_are_named() {
+        let e = ExperimentFile::from_toml("[classifier]\ntemprature = 3\n", Path::new("e.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("e.toml") && e.contains("temprature"), "{e}");
+        let e = ExperimentFile::from_toml("episodes = -3\n", Path::new("e.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("episodes"), "{e}");
+        let e = ExperimentFile::from_toml("[classifier]\ngamma = 1.5\n", Path::new("e.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("classifier.gamma"), "{e}");
+        let e = ExperimentFile::from_toml("seeds = []\n", Path::new("e.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("seeds"), "{e}");
+    }
+}

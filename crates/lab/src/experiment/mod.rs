@@ -1,0 +1,27 @@
+//! Experiment files (TOML in `experiments/`) and the paper's protocol (§5): several
+//! learning runs differing only in their seed, run in parallel, each writing its own
+//! outputs; then each learned rule set vetted on the physics model (the transfer table:
+//! the paper's "of 10 simulation data seven are successful in running the real robot");
+//! optionally the vetting repeated over a sweep of one model parameter and over a family
+//! of perturbed robots; one summary table (CSV and Markdown) across seeds. With `[[arm]]`
+//! tables the whole protocol runs once per arm (each its own boat model: the paper's,
+//! calibrated on physics, calibrated with noise, ...) and a comparison table sums them up.
+//!
+//! Files: `file` (the TOML), `protocol` (the run), `transfer`, `sweep`, `family`,
+//! `summary` (the tables), `comparison` (`[[arm]]`s). Dependencies run one way:
+//! comparison -> protocol -> summary -> sweep, family -> transfer -> file.
+
+pub mod comparison;
+pub mod family;
+pub mod file;
+pub mod protocol;
+pub mod summary;
+pub mod sweep;
+pub mod transfer;
+
+pub use family::{overrides_label, FamilyRow, FamilyVet};
+pub use file::{Arm, ExperimentError, ExperimentFile, Sweep};
+pub use protocol::{learn_all, run, Progress};
+pub use summary::ExperimentResult;
+pub use sweep::SweepRow;
+pub use transfer::{mean_falls, median_steps_to_goal, Transfer};

@@ -1,0 +1,151 @@
+//! The paper's protocol (§5): learn every seed in parallel, write each run, vet every
+//! rule set, then the sweep and the family, and the summary.
+
+use std::path::Path;
+
+use crate::experiment::family::run_family;
+use crate::experiment::file::{ExperimentError, ExperimentFile};
+use crate::experiment::summary::ExperimentResult;
+use crate::experiment::sweep::{run_sweep, write_sweep};
+use crate::experiment::transfer::{to_transfers, vet_all};
+use crate::files::{self};
+use crate::learning::{learn, LearningRun};
+use crate::outputs::{self, OutputError};
+use crate::parallel::parallel_map;
+use crate::vetting::{self, PhysicsTarget, Vetting};
+use gaitlab_core::robot::RobotSpec;
+use gaitlab_core::urdf::{self};
+use gaitlab_plot::{self as plot, Trajectory};
+
+/// The learning part of the protocol: one run per seed, in parallel, no outputs.
+pub fn learn_all(
+    exp: &ExperimentFile,
+    robot: &RobotSpec,
+    on_episode: &(dyn Fn() + Sync),
+) -> Vec<LearningRun> {
+    let params = exp.learning_params();
+    parallel_map(&exp.seeds, &|&seed| {
+        learn(robot, &params, seed, exp.episodes, &mut |_| on_episode())
+    })
+}
+
+/// Progress callbacks of [`run`]: after every episode of every learning run, and after
+/// every command of every vetting trial.
+pub struct Progress<'a> {
+    /// Called when a phase of a comparison starts: (what, units of work it will tick on
+    /// `on_episode`): the calibration (transitions), then each arm (its episodes).
+    pub on_arm: &'a (dyn Fn(&str, u64) + Sync),
+    pub on_episode: &'a (dyn Fn() + Sync),
+    /// Called once with the vetting's command budget (seeds × trials × max_steps, times
+    /// 1 + the sweep's values + the family's robots) before vetting starts.
+    pub on_vet_start: &'a (dyn Fn(u64) + Sync),
+    pub on_command: &'a (dyn Fn() + Sync),
+}
+
+/// Run every seed, writing each run's outputs to `out/seed-<n>/` (its vetting in
+/// `out/seed-<n>/vet/`) and the summary to `out/`.
+pub fn run(
+    exp: &ExperimentFile,
+    out: &Path,
+    progress: &Progress,
+) -> Result<ExperimentResult, ExperimentError> {
+    // Read once: the boat's robot spec and the physics model both come from this text.
+    let (urdf_xml, urdf_label) = gaitlab_core::oct1b::urdf_text_or_embedded(exp.urdf.as_deref())?;
+    let robot = urdf::robot_from_str(&urdf_xml, &urdf_label)?;
+    if exp.vet.enabled {
+        PhysicsTarget {
+            urdf_xml: &urdf_xml,
+            urdf_label: &urdf_label,
+            overrides: &exp.set,
+            physics: &exp.physics,
+        }
+        .model()?;
+    }
+    let runs = learn_all(exp, &robot, progress.on_episode);
+    let written = parallel_map(&runs, &|run: &LearningRun| {
+        let dir = out.join(format!("seed-{}", run.seed));
+        outputs::write_run(&dir, run, &urdf_label, &exp.trajectory_episodes)
+    });
+    let mut summaries = Vec::new();
+    let mut rule_sets = Vec::new();
+    for w in written {
+        let (summary, file) = w?;
+        summaries.push(summary);
+        let text = file.to_json().map_err(|e| {
+            OutputError::from(crate::ruleset::RuleSetError::Encode {
+                path: out.join(format!("seed-{}/rules.json", file.seed)),
+                message: e.to_string(),
+            })
+        })?;
+        rule_sets.push((file, text));
+    }
+    let trajs: Vec<Trajectory> = runs
+        .iter()
+        .map(|run| {
+            let mut t = outputs::episode_trajectory(run, exp.episodes);
+            t.label = format!("seed {}", run.seed);
+            t
+        })
+        .collect();
+
+    let mut transfers = Vec::new();
+    let mut sweep = Vec::new();
+    let mut family = Vec::new();
+    if exp.vet.enabled {
+        let per_pass = (exp.seeds.len() * exp.vet.trials * exp.task.max_steps) as u64;
+        let passes = 1
+            + exp.sweep.as_ref().map_or(0, |s| s.values.len()) as u64
+            + exp.family.as_ref().map_or(0, |f| f.robots) as u64;
+        (progress.on_vet_start)(per_pass * passes);
+        let target = PhysicsTarget {
+            urdf_xml: &urdf_xml,
+            urdf_label: &urdf_label,
+            overrides: &exp.set,
+            physics: &exp.physics,
+        };
+        let vetted = vet_all(exp, &rule_sets, &target, progress.on_command)?;
+        let pairs: Vec<(&Vetting, u64)> = vetted
+            .iter()
+            .zip(rule_sets.iter().map(|(f, _)| f.seed))
+            .collect();
+        let written = parallel_map(&pairs, &|&(v, seed): &(&Vetting, u64)| {
+            let dir = out.join(format!("seed-{seed}")).join("vet");
+            vetting::write_vetting(&dir, v, &exp.task)
+        });
+        for w in written {
+            w?;
+        }
+        transfers = to_transfers(vetted, &rule_sets);
+        if let Some(sw) = &exp.sweep {
+            sweep = run_sweep(exp, sw, &rule_sets, &target, out, progress.on_command)?;
+        }
+        if let Some(fam) = &exp.family {
+            family = run_family(exp, fam, &rule_sets, &target, out, progress.on_command)?;
+        }
+    }
+    let result = ExperimentResult {
+        name: exp.name.clone(),
+        episodes: exp.episodes,
+        runs: summaries,
+        transfers,
+        sweep,
+        family,
+    };
+    outputs::write_csv(&out.join("summary.csv"), &result.rows())?;
+    files::write_atomic(&out.join("summary.md"), result.markdown().as_bytes())?;
+    let t = &exp.task;
+    files::write_plot(
+        &out.join("trajectories.svg"),
+        plot::trajectories(
+            &format!("{}: last episode of each seed", exp.name),
+            &trajs,
+            (t.light_x, t.light_y),
+            t.goal_radius,
+        ),
+    )
+    .map_err(OutputError::from)?;
+    if let Some(sw) = &exp.sweep {
+        write_sweep(exp, sw, &result.sweep, out)?;
+    }
+    Ok(result)
+}

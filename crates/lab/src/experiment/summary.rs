@@ -1,0 +1,270 @@
+//! The protocol's result and its tables: `summary.csv`, `summary.md`.
+
+use serde::Serialize;
+
+use crate::experiment::family::{overrides_label, FamilyVet};
+use crate::experiment::sweep::SweepRow;
+use crate::experiment::transfer::Transfer;
+use crate::learning::RunSummary;
+use crate::vetting::TrialReport;
+
+/// A row of `summary.csv`: the boat columns, then the physics ones (empty when the
+/// experiment does not vet).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub(crate) struct SummaryRow {
+    seed: u64,
+    goals: usize,
+    late_goals: usize,
+    late_window: usize,
+    first_goal: Option<usize>,
+    late_median_steps: f64,
+    stabilized_episode: Option<usize>,
+    final_rules: usize,
+    physics_trials_passed: Option<usize>,
+    physics_reached_goal: Option<bool>,
+    physics_steps: Option<usize>,
+    physics_falls: Option<usize>,
+    physics_tipped: Option<usize>,
+    physics_heading_drift_deg: Option<f64>,
+    physics_distance_walked_m: Option<f64>,
+    physics_contact_agreement: Option<f64>,
+    transferred: Option<bool>,
+    /// Robots of the perturbed family this rule set transferred to, and their number.
+    family_transferred: Option<usize>,
+    family_robots: Option<usize>,
+}
+
+/// The result of the protocol: one summary per seed, in seed order of the file.
+#[derive(Clone, Debug)]
+pub struct ExperimentResult {
+    pub name: String,
+    pub episodes: usize,
+    pub runs: Vec<RunSummary>,
+    /// The vetting of each run's rule set, same order (empty when not vetted).
+    pub transfers: Vec<Transfer>,
+    /// The sweep, one row per value (empty without one).
+    pub sweep: Vec<SweepRow>,
+    /// The vetting on each robot of the perturbed family (empty without one).
+    pub family: Vec<FamilyVet>,
+}
+
+fn opt(v: Option<usize>) -> String {
+    v.map_or("-".into(), |v| v.to_string())
+}
+
+impl ExperimentResult {
+    /// Runs whose robot reached the goal in every episode of the late window.
+    pub fn learned(&self) -> usize {
+        self.runs
+            .iter()
+            .filter(|r| r.late_goals == r.late_window)
+            .count()
+    }
+
+    /// Rule sets that passed vetting on the physics model.
+    pub fn transferred(&self) -> usize {
+        self.transfers.iter().filter(|t| t.transferred()).count()
+    }
+
+    fn transfer_of(&self, seed: u64) -> Option<&Transfer> {
+        self.transfers.iter().find(|t| t.seed == seed)
+    }
+
+    /// Robots of the family the rule set of `seed` transferred to.
+    pub fn family_transfers_of(&self, seed: u64) -> usize {
+        self.family
+            .iter()
+            .filter(|f| {
+                f.transfers
+                    .iter()
+                    .any(|t| t.seed == seed && t.transferred())
+            })
+            .count()
+    }
+
+    /// Every vetting on the family: (transferred, reached the goal, vetted).
+    pub fn family_counts(&self) -> (usize, usize, usize) {
+        let all = self.family.iter().flat_map(|f| &f.transfers);
+        let (mut t, mut r, mut n) = (0, 0, 0);
+        for v in all {
+            n += 1;
+            t += v.transferred() as usize;
+            r += v.first().is_some_and(|f| f.reached_goal) as usize;
+        }
+        (t, r, n)
+    }
+
+    /// Reports of the first trial on the nominal robot.
+    pub fn nominal_trials(&self) -> Vec<&TrialReport> {
+        self.transfers.iter().filter_map(|t| t.first()).collect()
+    }
+
+    /// Reports of the first trial on every robot of the family.
+    pub fn family_trials(&self) -> Vec<&TrialReport> {
+        self.family
+            .iter()
+            .flat_map(|f| &f.transfers)
+            .filter_map(|t| t.first())
+            .collect()
+    }
+
+    pub(crate) fn rows(&self) -> Vec<SummaryRow> {
+        self.runs
+            .iter()
+            .map(|r| {
+                let t = self.transfer_of(r.seed);
+                let first = t.and_then(|t| t.first());
+                SummaryRow {
+                    seed: r.seed,
+                    goals: r.goals,
+                    late_goals: r.late_goals,
+                    late_window: r.late_window,
+                    first_goal: r.first_goal,
+                    late_median_steps: r.late_median_steps,
+                    stabilized_episode: r.stabilized_episode,
+                    final_rules: r.final_rules,
+                    physics_trials_passed: t.map(|t| t.report.verdict.trials_passed),
+                    physics_reached_goal: first.map(|f| f.reached_goal),
+                    physics_steps: first.map(|f| f.steps),
+                    physics_falls: first.map(|f| f.falls),
+                    physics_tipped: first.map(|f| f.tipped),
+                    physics_heading_drift_deg: first.map(|f| f.heading_drift_deg),
+                    physics_distance_walked_m: first.map(|f| f.distance_walked_m),
+                    physics_contact_agreement: first.map(|f| f.contacts.agreement),
+                    transferred: t.map(|t| t.transferred()),
+                    family_transferred: (!self.family.is_empty())
+                        .then(|| self.family_transfers_of(r.seed)),
+                    family_robots: (!self.family.is_empty()).then_some(self.family.len()),
+                }
+            })
+            .collect()
+    }
+
+    /// The summary as a Markdown table with a headline.
+    pub fn markdown(&self) -> String {
+        let vetted = !self.transfers.is_empty();
+        let mut s = format!(
+            "# {}: {} runs × {} episodes on the boat model{}\n\n",
+            self.name,
+            self.runs.len(),
+            self.episodes,
+            if vetted {
+                ", each rule set vetted on the physics model"
+            } else {
+                ""
+            }
+        );
+        let w = self.runs.first().map_or(0, |r| r.late_window);
+        s.push_str(&format!(
+            "| seed | goals | goals in last {w} | first goal | steps stabilized at | median steps (last {w}) | final rules |"
+        ));
+        let fam = !self.family.is_empty();
+        if vetted {
+            s.push_str(" physics: goal | steps | falls (tipped) | heading drift | transfers |");
+        }
+        if fam {
+            s.push_str(" perturbed robots transferred to |");
+        }
+        s.push_str("\n|---:|---:|---:|---:|---:|---:|---:|");
+        if vetted {
+            s.push_str(":---:|---:|---:|---:|:---:|");
+        }
+        if fam {
+            s.push_str("---:|");
+        }
+        s.push('\n');
+        for r in &self.runs {
+            s.push_str(&format!(
+                "| {} | {} | {} | {} | {} | {} | {} |",
+                r.seed,
+                r.goals,
+                r.late_goals,
+                opt(r.first_goal),
+                opt(r.stabilized_episode),
+                r.late_median_steps,
+                r.final_rules
+            ));
+            if let Some(t) = self.transfer_of(r.seed) {
+                match t.first() {
+                    Some(f) => s.push_str(&format!(
+                        " {} | {} | {} ({}) | {:+.0}° | {} |",
+                        if f.reached_goal { "yes" } else { "no" },
+                        f.steps,
+                        f.falls,
+                        f.tipped,
+                        f.heading_drift_deg,
+                        if t.transferred() { "**yes**" } else { "no" }
+                    )),
+                    None => s.push_str(" - | - | - | - | - |"),
+                }
+            }
+            if fam {
+                s.push_str(&format!(
+                    " {} of {} |",
+                    self.family_transfers_of(r.seed),
+                    self.family.len()
+                ));
+            }
+            s.push('\n');
+        }
+        s.push_str(&format!(
+            "\n**{} of {} runs** reach the goal in every one of the last {w} episodes on the boat.\n",
+            self.learned(),
+            self.runs.len()
+        ));
+        if vetted {
+            let reached = self
+                .transfers
+                .iter()
+                .filter(|t| t.first().is_some_and(|f| f.reached_goal))
+                .count();
+            s.push_str(&format!(
+                "\n**{} of {} rule sets transfer** to the physics model: {}. The paper: 7 of 10 ran the real robot. Falls allowed, {} of {} reach the goal.\n",
+                self.transferred(),
+                self.transfers.len(),
+                "reach the goal within the task's command cap with no fall, in every trial",
+                reached,
+                self.transfers.len()
+            ));
+        }
+        if fam {
+            let (t, r, n) = self.family_counts();
+            s.push_str(&format!(
+                "\n## Perturbed family\n\n**{t} of {n}** (rule set, robot) pairs transfer; falls allowed, {r} of {n} reach the goal.\n\n| robot | parameters | transfer | reached goal |\n|---:|---|---:|---:|\n"
+            ));
+            for f in &self.family {
+                let k = f.transfers.len();
+                s.push_str(&format!(
+                    "| {} | {} | {} of {k} | {} of {k} |\n",
+                    f.robot,
+                    overrides_label(&f.overrides),
+                    f.transfers.iter().filter(|t| t.transferred()).count(),
+                    f.transfers
+                        .iter()
+                        .filter(|t| t.first().is_some_and(|x| x.reached_goal))
+                        .count(),
+                ));
+            }
+        }
+        if let Some(first) = self.sweep.first() {
+            s.push_str(&format!(
+                "\n## Sweep of {}\n\n| {} | transfer | reached goal | mean falls | median steps to goal |\n|---:|---:|---:|---:|---:|\n",
+                first.parameter, first.parameter
+            ));
+            for r in &self.sweep {
+                s.push_str(&format!(
+                    "| {} | {} of {} | {} of {} | {:.1} | {} |\n",
+                    r.value,
+                    r.transferred,
+                    r.total,
+                    r.reached_goal,
+                    r.total,
+                    r.mean_falls,
+                    r.median_steps_to_goal
+                        .map_or("-".into(), |m| format!("{m}"))
+                ));
+            }
+        }
+        s
+    }
+}

@@ -1,0 +1,70 @@
+//! One rule set's transfer (its vetting) and the statistics the tables take over trials.
+
+use crate::experiment::file::ExperimentFile;
+use crate::parallel::parallel_map;
+use crate::ruleset::RuleSetFile;
+use crate::vetting::{self, PhysicsTarget, TrialReport, VetError, VetReport, Vetting};
+
+/// One rule set's transfer: its vetting on the physics model.
+#[derive(Clone, Debug)]
+pub struct Transfer {
+    pub seed: u64,
+    pub report: VetReport,
+}
+
+impl Transfer {
+    /// The rule set passed vetting.
+    pub fn transferred(&self) -> bool {
+        self.report.verdict.passed
+    }
+
+    pub(crate) fn first(&self) -> Option<&TrialReport> {
+        self.report.trials.first()
+    }
+}
+
+/// Median commands to the goal of the trials that reached it (`None` if none did).
+pub fn median_steps_to_goal(trials: &[&TrialReport]) -> Option<f64> {
+    let mut steps: Vec<f64> = trials
+        .iter()
+        .filter_map(|t| t.steps_to_goal.map(|s| s as f64))
+        .collect();
+    (!steps.is_empty()).then(|| gaitlab_core::stats::median(&mut steps))
+}
+
+/// Mean falls per trial (0 for no trials).
+pub fn mean_falls(trials: &[&TrialReport]) -> f64 {
+    trials.iter().map(|t| t.falls as f64).sum::<f64>() / trials.len().max(1) as f64
+}
+
+/// Vet every learned rule set on `target`, in parallel; results in seed order.
+pub(crate) fn vet_all(
+    exp: &ExperimentFile,
+    rules: &[(RuleSetFile, String)],
+    target: &PhysicsTarget,
+    on_command: &(dyn Fn() + Sync),
+) -> Result<Vec<Vetting>, VetError> {
+    parallel_map(rules, &|(file, text): &(RuleSetFile, String)| {
+        vetting::vet(
+            file,
+            text.as_bytes(),
+            &format!("seed-{}/rules.json", file.seed),
+            target,
+            &exp.vet,
+            on_command,
+        )
+    })
+    .into_iter()
+    .collect()
+}
+
+pub(crate) fn to_transfers(vetted: Vec<Vetting>, rules: &[(RuleSetFile, String)]) -> Vec<Transfer> {
+    vetted
+        .into_iter()
+        .zip(rules)
+        .map(|(v, (file, _))| Transfer {
+            seed: file.seed,
+            report: v.report,
+        })
+        .collect()
+}
