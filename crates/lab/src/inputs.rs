@@ -1,0 +1,153 @@
+//! The user's input files that are not the lab's own documents: a TOML file of physics
+//! parameters, a hardware map (or the embedded one), a rule set read as exact bytes (for
+//! hashing) and the URDF a rule set names. Every error names the file, and the field
+//! when there is one.
+
+use std::path::{Path, PathBuf};
+
+use crate::files::{self, FileError};
+use crate::ruleset::{RuleSetError, RuleSetFile};
+use gaitlab_core::robot::RobotSpec;
+use gaitlab_core::urdf::UrdfError;
+use gaitlab_physics::PhysicsParams;
+use gaitlab_servo::hardware::{self, HardwareError, HardwareMap};
+
+/// Why an input file could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum InputError {
+    #[error(transparent)]
+    File(#[from] FileError),
+    /// A physics parameter file that does not parse or whose values are out of range.
+    #[error("{}: {message}", .path.display())]
+    Physics { path: PathBuf, message: String },
+    /// A rule set whose bytes cannot be read.
+    #[error("{}: cannot read", .path.display())]
+    RuleSetRead {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{}: not UTF-8 text", .path.display())]
+    NotUtf8 { path: PathBuf },
+    #[error(transparent)]
+    RuleSet(#[from] RuleSetError),
+    /// The URDF a rule set was learned with (its field `urdf`) cannot be read. Boxed:
+    /// a URDF error is large, and this error travels through every input's `Result`.
+    #[error("{}: field `urdf`", .rules.display())]
+    RecordedUrdf {
+        rules: PathBuf,
+        source: Box<UrdfError>,
+    },
+}
+
+/// The physics parameters of the TOML file at `path` (any subset of an experiment file's
+/// `[physics]` table), validated; the built-in ones when there is no file.
+pub fn load_physics(path: Option<&Path>) -> Result<PhysicsParams, InputError> {
+    let Some(p) = path else {
+        return Ok(PhysicsParams::default());
+    };
+    let text = files::read_to_string(p)?;
+    let params: PhysicsParams = toml::from_str(&text).map_err(|e| InputError::Physics {
+        path: p.to_path_buf(),
+        message: e.to_string().trim_end().to_string(),
+    })?;
+    params.validate().map_err(|message| InputError::Physics {
+        path: p.to_path_buf(),
+        message,
+    })?;
+    Ok(params)
+}
+
+/// The hardware map at `path`, or the shipped `models/oct1b.hardware.toml` (embedded),
+/// checked against `robot`; with the label that names it.
+pub fn load_hardware(
+    path: Option<&Path>,
+    robot: &RobotSpec,
+) -> Result<(HardwareMap, String), HardwareError> {
+    Ok(match path {
+        Some(p) => (HardwareMap::load(p, robot)?, p.display().to_string()),
+        None => (
+            HardwareMap::from_toml(
+                hardware::OCT1B_HARDWARE,
+                Path::new(hardware::EMBEDDED_HARDWARE_LABEL),
+                robot,
+            )?,
+            hardware::EMBEDDED_HARDWARE_LABEL.to_string(),
+        ),
+    })
+}
+
+/// A rule set file: its exact bytes (vetting and deployment hash them) and its contents.
+pub fn read_rule_set(rules: &Path) -> Result<(Vec<u8>, RuleSetFile), InputError> {
+    let bytes = std::fs::read(rules).map_err(|source| InputError::RuleSetRead {
+        path: rules.to_path_buf(),
+        source,
+    })?;
+    let text = String::from_utf8(bytes.clone()).map_err(|_| InputError::NotUtf8 {
+        path: rules.to_path_buf(),
+    })?;
+    let file = RuleSetFile::from_json(&text, rules)?;
+    Ok((bytes, file))
+}
+
+/// The text and label of the URDF the rule set `file` (read from `rules`) was learned
+/// with.
+pub fn recorded_urdf(file: &RuleSetFile, rules: &Path) -> Result<(String, String), InputError> {
+    gaitlab_core::oct1b::urdf_text_or_embedded(file.urdf_path()).map_err(|source| {
+        InputError::RecordedUrdf {
+            rules: rules.to_path_buf(),
+            source: Box::new(source),
+        }
+    })
+}
+
+/// The robot the rule set `file` (read from `rules`) was learned with.
+pub fn recorded_robot(file: &RuleSetFile, rules: &Path) -> Result<RobotSpec, InputError> {
+    gaitlab_core::oct1b::robot_or_embedded(file.urdf_path())
+        .map(|(robot, _)| robot)
+        .map_err(|source| InputError::RecordedUrdf {
+            rules: rules.to_path_buf(),
+            source: Box::new(source),
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn physics_errors_name_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("physics.toml");
+        std::fs::write(&p, "ground_friction = -1.0\n").unwrap();
+        let e = load_physics(Some(&p)).unwrap_err().to_string();
+        assert!(
+            e.starts_with(&format!("{}: physics.ground_friction", p.display())),
+            "{e}"
+        );
+        std::fs::write(&p, "dt = \"x\"\n").unwrap();
+        let e = load_physics(Some(&p)).unwrap_err().to_string();
+        assert!(e.starts_with(&format!("{}: TOML parse error", p.display())));
+        assert!(!e.ends_with('\n'), "{e:?}");
+        assert_eq!(load_physics(None).unwrap(), PhysicsParams::default());
+    }
+
+    #[test]
+    fn a_rule_set_that_is_not_text_is_refused_by_name() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("rules.json");
+        std::fs::write(&p, b"\xff\xfe").unwrap();
+        let e = read_rule_set(&p).unwrap_err();
+        assert_eq!(e.to_string(), format!("{}: not UTF-8 text", p.display()));
+        let missing = dir.path().join("none.json");
+        let e = read_rule_set(&missing).unwrap_err();
+        assert_eq!(e.to_string(), format!("{}: cannot read", missing.display()));
+        assert!(std::error::Error::source(&e).is_some());
+    }
+
+    #[test]
+    fn the_embedded_hardware_map_loads() {
+        let (map, label) = load_hardware(None, &RobotSpec::oct1b()).unwrap();
+        assert_eq!(label, hardware::EMBEDDED_HARDWARE_LABEL);
+        assert!(!map.port.is_empty());
+    }
+}
