@@ -11,6 +11,7 @@ pub mod deploy;
 pub mod experiment;
 pub mod family;
 pub mod files;
+pub mod gait_file;
 pub mod inputs;
 pub mod learning;
 pub mod outputs;
