@@ -6,18 +6,26 @@
 //! ([`CrossCheckRow`]), the summary ([`CrossCheck`]: the 2×2 table, the named kinds of
 //! disagreement with example commands, the margin signs, the foot-contact check) and its
 //! Markdown rendering. It drives the physics model only through [`Body`], so nothing of
-//! rapier shows here.
+//! rapier shows here. [`run_and_write`] is `gaitlab stability --physics`: it loads the
+//! inputs, runs the check and writes its report.
+
+use std::path::{Path, PathBuf};
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use crate::experiment::parallel_map;
+use crate::files::{self, FileError, PlotWriteError};
+use crate::inputs::{self, InputError};
+use crate::outputs::{write_csv, OutputError};
 use gaitlab_core::action::{Command, N_COMMANDS, N_LEGS};
 use gaitlab_core::body::{Body, Pose};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::stability::{command_margin, is_stable};
-use gaitlab_physics::{PhysicsError, PhysicsModel};
+use gaitlab_core::urdf::UrdfError;
+use gaitlab_physics::overrides::{OverrideError, Overrides};
+use gaitlab_physics::{PhysicsError, PhysicsModel, PhysicsParams};
 
 /// How many example commands each tally keeps (enough for the docs).
 pub const MAX_EXAMPLES: usize = 20;
@@ -548,4 +556,152 @@ impl CrossCheck {
         ));
         s
     }
+}
+
+/// A cross-check as `gaitlab stability --physics` runs it: a sample of commands, both
+/// judges on the same robot, the report written to a directory.
+#[derive(Clone, Copy, Debug)]
+pub struct CrossCheckRequest<'a> {
+    /// Robot description; `None`: the embedded OCT1-b.
+    pub urdf: Option<&'a Path>,
+    /// The boat model's threshold (m); must be finite.
+    pub min_margin: f64,
+    /// Commands in the sample, 1 to 65 536, drawn by [`sample_commands`] from `seed`.
+    pub samples: usize,
+    pub seed: u64,
+    pub placement: Placement,
+    /// Model parameter overrides, `NAME=VALUE` ([`Overrides::parse`]): the robot's apply
+    /// to both judges, friction and gains to physics only.
+    pub set: &'a [String],
+    /// TOML file of physics parameters ([`inputs::load_physics`]); `None`: built-in.
+    pub physics_params: Option<&'a Path>,
+    /// Output directory; `None`: `results/stability`.
+    pub out: Option<&'a Path>,
+}
+
+/// What the caller hears of a running cross-check (a progress bar).
+pub struct RunProgress<'a> {
+    /// Once the inputs are loaded and the judging starts: the number of commands.
+    pub on_start: &'a dyn Fn(u64),
+    /// Once per command judged, from any worker thread.
+    pub on_command: &'a (dyn Fn() + Sync),
+}
+
+/// A cross-check done and written.
+#[derive(Clone, Debug)]
+pub struct CrossCheckOutcome {
+    pub check: CrossCheck,
+    /// Where crosscheck.json, crosscheck.csv and margins.svg are.
+    pub dir: PathBuf,
+}
+
+/// Why a cross-check could not be run or written.
+#[derive(Debug, thiserror::Error)]
+pub enum CrossCheckError {
+    #[error("--min-margin must be a finite number, got {0}")]
+    MinMargin(f64),
+    #[error("--samples must be between 1 and 65536, got {0}")]
+    Samples(usize),
+    #[error(transparent)]
+    Override(#[from] OverrideError),
+    #[error(transparent)]
+    Urdf(#[from] UrdfError),
+    #[error(transparent)]
+    Input(#[from] InputError),
+    #[error(transparent)]
+    Physics(#[from] PhysicsError),
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
+    #[error(transparent)]
+    File(#[from] FileError),
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    #[error(transparent)]
+    Plot(#[from] PlotWriteError),
+}
+
+/// Run the cross-check of `request` and write, to its directory, crosscheck.json (the
+/// URDF, overrides and physics parameters used, then the summary), crosscheck.csv (one
+/// row per command) and margins.svg (the two margins of every upright command). Inputs
+/// are checked, in flag order, before any physics runs.
+pub fn run_and_write(
+    request: &CrossCheckRequest,
+    progress: &RunProgress,
+) -> Result<CrossCheckOutcome, CrossCheckError> {
+    let r = request;
+    if !r.min_margin.is_finite() {
+        return Err(CrossCheckError::MinMargin(r.min_margin));
+    }
+    if r.samples == 0 || r.samples > N_COMMANDS {
+        return Err(CrossCheckError::Samples(r.samples));
+    }
+    let overrides = Overrides::parse(r.set)?;
+    let (xml, label) = gaitlab_core::oct1b::urdf_text_or_embedded(r.urdf)?;
+    let physics = inputs::load_physics(r.physics_params)?;
+    // Both judges see the same (overridden) robot.
+    let (robot, _) = PhysicsModel::with_overrides(&xml, &label, &overrides, physics.clone())?;
+    let make =
+        || PhysicsModel::with_overrides(&xml, &label, &overrides, physics.clone()).map(|m| m.1);
+    let commands = sample_commands(r.samples, r.seed);
+    let options = CrossCheckOptions {
+        min_margin: r.min_margin,
+        placement: r.placement,
+        chunks: None,
+    };
+    (progress.on_start)(commands.len() as u64);
+    let (mut check, rows) =
+        cross_check_with(&robot, &make, &commands, &options, progress.on_command)?;
+    check.seed = Some(r.seed);
+    let dir = r
+        .out
+        .map_or_else(|| Path::new("results").join("stability"), Path::to_path_buf);
+    let report = Report {
+        urdf: &label,
+        overrides: &overrides,
+        physics: &physics,
+        check: &check,
+    };
+    write_report(&dir, &report, &rows, r.seed)?;
+    Ok(CrossCheckOutcome { check, dir })
+}
+
+/// crosscheck.json: what was checked, then the summary.
+#[derive(Serialize)]
+struct Report<'a> {
+    urdf: &'a str,
+    overrides: &'a Overrides,
+    physics: &'a PhysicsParams,
+    #[serde(flatten)]
+    check: &'a CrossCheck,
+}
+
+/// The three files of a cross-check in `dir`; `seed` is the sample's.
+fn write_report(
+    dir: &Path,
+    report: &Report,
+    rows: &[CrossCheckRow],
+    seed: u64,
+) -> Result<(), CrossCheckError> {
+    let mut json = serde_json::to_string_pretty(report)?;
+    json.push('\n');
+    files::write_atomic(&dir.join("crosscheck.json"), json.as_bytes())?;
+    write_csv(&dir.join("crosscheck.csv"), rows)?;
+    // A robot lying on its lifted legs has a support polygon of other feet and a
+    // margin that says nothing about the commanded stance: compare upright robots only.
+    let points: Vec<(f64, f64)> = rows
+        .iter()
+        .filter(|r| !r.physics_fell)
+        .filter_map(|r| Some((r.boat_margin? * 1000.0, r.physics_margin? * 1000.0)))
+        .collect();
+    files::write_plot(
+        &dir.join("margins.svg"),
+        gaitlab_plot::margin_scatter(
+            &format!(
+                "Stability margin, boat vs physics: {} upright commands (seed {seed})",
+                points.len(),
+            ),
+            &points,
+        ),
+    )?;
+    Ok(())
 }
