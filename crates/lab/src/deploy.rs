@@ -2,19 +2,33 @@
 //! servo bus, but only with a passing vetting report whose hashes match what is deployed
 //! now (the exact rule set bytes, the URDF text, the report's own parameters). Without a
 //! pose sensor the task gives no light input (`light_source = "none"`): the rule set runs
-//! a fixed number of commands, learning frozen.
+//! a fixed number of commands, learning frozen. [`deploy`] is `gaitlab deploy`: check,
+//! run, switch the torque off, then write the log.
 
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
-use rand::RngCore;
+use rand::{RngCore, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
+use crate::files::{self, FileError, PlotWriteError};
+use crate::inputs::{self, InputError};
+use crate::outputs::{write_csv, OutputError};
 use crate::ruleset::RuleSetFile;
 use crate::vetting::{sha256_hex, VetReport};
+use gaitlab_boat::boat::{BoatModel, BoatParams};
 use gaitlab_core::action::{Command, N_JOINTS};
 use gaitlab_core::body::{Body, Observation, Pose};
-use gaitlab_servo::serial_robot::Cycle;
+use gaitlab_core::task::TaskParams;
+use gaitlab_core::urdf::{self, UrdfError};
+use gaitlab_lcs::classifier::ClassifierSystem;
+use gaitlab_lcs::episode::{run_episode, Mode};
+use gaitlab_servo::hardware::{HardwareError, HardwareMap};
+use gaitlab_servo::link::{DryRunLink, Link, LoopbackLink, SerialLink};
+use gaitlab_servo::serial_robot::{Cycle, SerialRobot};
+use gaitlab_servo::virtual_servos::VirtualServos;
 
 /// Why a deployment was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -173,4 +187,245 @@ pub fn frozen_task(rules: &RuleSetFile, commands: usize) -> gaitlab_core::task::
         max_steps: commands,
         ..rules.params.task.clone()
     }
+}
+
+/// A deployment as `gaitlab deploy` asks for it.
+#[derive(Clone, Copy, Debug)]
+pub struct DeployRequest<'a> {
+    /// The rule set (rules.json).
+    pub rules: &'a Path,
+    /// Its vetting report; required unless `force_unvetted`.
+    pub report: Option<&'a Path>,
+    /// Hardware map; `None`: the shipped models/oct1b.hardware.toml.
+    pub hardware: Option<&'a Path>,
+    /// Serial port; `None`: the hardware map's `port`.
+    pub port: Option<&'a str>,
+    /// Open no port: run against built-in virtual servos, printing every packet to
+    /// [`DeployIo::packets`].
+    pub dry_run: bool,
+    /// Deploy without a passing, matching vetting report (recorded in deploy.json).
+    pub force_unvetted: bool,
+    /// Commands to run, at least 1.
+    pub commands: usize,
+    /// Output directory; `None`: `deploy/` beside the rule set.
+    pub out: Option<&'a Path>,
+    /// Seed of the classifier system's choices; `None`: the rule set's.
+    pub seed: Option<u64>,
+}
+
+/// What a deployment shares with the operator.
+pub struct DeployIo<'a> {
+    /// Set by Ctrl-C or SIGTERM: the run stops at the next command, torque off.
+    pub stop: Arc<AtomicBool>,
+    /// Told the --force-unvetted warning, before the robot moves.
+    pub warn: &'a dyn Fn(&str),
+    /// Where a dry run prints every packet, as hex, one per line.
+    pub packets: Box<dyn std::io::Write + Send>,
+}
+
+/// A deployment that ran all its commands; the robot's torque is off.
+#[derive(Clone, Debug)]
+pub struct DeployOutcome {
+    /// As written to deploy.json.
+    pub record: DeployRecord,
+    /// Where run.csv, leg_angles.svg and deploy.json are.
+    pub dir: PathBuf,
+}
+
+/// Why a deployment did not happen or did not complete.
+#[derive(Debug, thiserror::Error)]
+pub enum DeployError {
+    #[error("--commands must be at least 1")]
+    NoCommands,
+    #[error("--report is required (or --force-unvetted)")]
+    NoReport,
+    #[error(transparent)]
+    Input(#[from] InputError),
+    #[error(transparent)]
+    Urdf(#[from] UrdfError),
+    #[error(transparent)]
+    File(#[from] FileError),
+    /// The vetting report does not parse.
+    #[error("{0}")]
+    Report(String),
+    #[error(transparent)]
+    Refused(#[from] Refusal),
+    #[error(transparent)]
+    Hardware(#[from] HardwareError),
+    /// The rule set's classifier state is inconsistent.
+    #[error("{0}")]
+    Rules(String),
+    #[error("cannot open the serial port {port}")]
+    Port {
+        port: String,
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    #[error(transparent)]
+    Plot(#[from] PlotWriteError),
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
+    /// The robot stopped before the last command (a fault, or Ctrl-C); the log was
+    /// written.
+    #[error("the robot stopped after {cycles} commands: {why}. Log in {}", .dir.display())]
+    Stopped {
+        cycles: usize,
+        why: String,
+        dir: PathBuf,
+    },
+}
+
+/// The loud warning of a deployment without a vetting report.
+pub fn unvetted_warning(rules: &Path) -> String {
+    format!(
+        "WARNING: --force-unvetted: deploying {} WITHOUT a passing vetting report. The robot may fall or fight its own legs. This is recorded in deploy.json.",
+        rules.display()
+    )
+}
+
+/// Deploy: check the rule set against its report (or warn, when forced), run it for
+/// `request.commands` commands on the port (or dry), drop the robot so that its torque
+/// is off, then write run.csv, leg_angles.svg and deploy.json. A run that stopped early
+/// is written too, and then returned as [`DeployError::Stopped`].
+pub fn deploy(request: &DeployRequest, io: DeployIo) -> Result<DeployOutcome, DeployError> {
+    let r = request;
+    if r.commands == 0 {
+        return Err(DeployError::NoCommands);
+    }
+    let (bytes, file) = inputs::read_rule_set(r.rules)?;
+    let (xml, label) = inputs::recorded_urdf(&file, r.rules)?;
+    let robot = urdf::robot_from_str(&xml, &label)?;
+    let rules_label = r.rules.display().to_string();
+    match (r.report, r.force_unvetted) {
+        (Some(report_path), false) => {
+            let report_text = files::read_to_string(report_path)?;
+            let report =
+                VetReport::from_json(&report_text, report_path).map_err(DeployError::Report)?;
+            check(
+                &rules_label,
+                &bytes,
+                &report_path.display().to_string(),
+                &report,
+                &label,
+                &xml,
+            )?;
+        }
+        (_, true) => (io.warn)(&unvetted_warning(r.rules)),
+        (None, false) => return Err(DeployError::NoReport),
+    }
+    let (map, _) = inputs::load_hardware(r.hardware, &robot)?;
+    let port = r.port.map_or_else(|| map.port.clone(), str::to_string);
+    let seed = r.seed.unwrap_or(file.seed);
+    let mut episode = Episode {
+        system: file.system().map_err(DeployError::Rules)?,
+        task: frozen_task(&file, r.commands),
+        rng: ChaCha8Rng::seed_from_u64(seed),
+        stop: io.stop,
+    };
+    let dir = r.out.map_or_else(
+        || r.rules.parent().unwrap_or(Path::new(".")).join("deploy"),
+        Path::to_path_buf,
+    );
+    // Run, then drop the robot (torque off) before anything is written.
+    let (cycles, retries, stopped) = if r.dry_run {
+        let body = BoatModel::new(robot.clone(), BoatParams::default());
+        let servos =
+            VirtualServos::new(&map, &robot, body, seed).unwrap_or_else(|never| match never {});
+        let link = DryRunLink {
+            inner: LoopbackLink::new(Arc::new(Mutex::new(servos))),
+            out: io.packets,
+        };
+        run_robot(SerialRobot::new(&map, &robot, link), &mut episode)
+    } else {
+        let link = open_port(&port, &map)?;
+        run_robot(SerialRobot::new(&map, &robot, link), &mut episode)
+    };
+    let record = DeployRecord {
+        rules: rules_label,
+        rules_sha256: sha256_hex(&bytes),
+        report: r.report.map(|p| p.display().to_string()),
+        forced_unvetted: r.force_unvetted,
+        port: if r.dry_run { "dry run".into() } else { port },
+        commands: r.commands,
+        cycles: cycles.len(),
+        retries,
+        stopped: stopped.clone().unwrap_or_default(),
+        seed,
+    };
+    write_deployment(&dir, &record, &cycles)?;
+    match stopped {
+        Some(why) => Err(DeployError::Stopped {
+            cycles: cycles.len(),
+            why,
+            dir,
+        }),
+        None => Ok(DeployOutcome { record, dir }),
+    }
+}
+
+/// The serial link to the servos of `map` on `port`.
+fn open_port(port: &str, map: &HardwareMap) -> Result<SerialLink, DeployError> {
+    SerialLink::open(port, map.baud_rate).map_err(|e| DeployError::Port {
+        port: port.to_string(),
+        source: Box::new(e),
+    })
+}
+
+/// What the deployed episode runs with, the robot aside.
+struct Episode {
+    system: ClassifierSystem,
+    task: TaskParams,
+    rng: ChaCha8Rng,
+    stop: Arc<AtomicBool>,
+}
+
+/// Run the episode on the robot; returns its cycles, the retries and why it stopped
+/// early. The robot is dropped (torque off) before this returns.
+fn run_robot<L: Link>(
+    robot: SerialRobot<L>,
+    episode: &mut Episode,
+) -> (Vec<Cycle>, u32, Option<String>) {
+    let mut body = Interruptible {
+        body: robot,
+        stop: episode.stop.clone(),
+    };
+    let r = run_episode(
+        1,
+        &mut episode.system,
+        &mut body,
+        &episode.task,
+        Mode::Frozen,
+        &mut episode.rng,
+        &mut |_| {},
+    );
+    let cycles = body.body.cycles().to_vec();
+    let retries = body.body.retries_used();
+    drop(body);
+    (cycles, retries, r.err().map(|e| e.to_string()))
+}
+
+/// run.csv, leg_angles.svg and deploy.json of a deployment, in `dir`.
+fn write_deployment(
+    dir: &Path,
+    record: &DeployRecord,
+    cycles: &[Cycle],
+) -> Result<(), DeployError> {
+    write_csv(&dir.join("run.csv"), &log_rows(cycles))?;
+    let angles: Vec<[f64; 16]> = cycles.iter().map(|c| c.angles_deg).collect();
+    files::write_plot(
+        &dir.join("leg_angles.svg"),
+        gaitlab_plot::leg_angles(
+            &format!(
+                "Measured leg angles on the robot ({} commands, seed {})",
+                cycles.len(),
+                record.seed
+            ),
+            &angles,
+        ),
+    )?;
+    let mut json = serde_json::to_string_pretty(record)?;
+    json.push('\n');
+    files::write_atomic(&dir.join("deploy.json"), json.as_bytes())?;
+    Ok(())
 }
