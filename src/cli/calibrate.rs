@@ -1,0 +1,108 @@
+//! `gaitlab calibrate`: the boat model's parameters fitted to the physics model, the
+//! parameter file and its evidence written by the lab.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Result;
+use clap::Args;
+
+use super::common::{set_help, QuietArgs};
+use super::progress::progress;
+use gaitlab_boat::boat::BoatParams;
+use gaitlab_lab::boat_params;
+use gaitlab_lab::calibration::{self, DesignSettings};
+use gaitlab_lab::inputs;
+use gaitlab_lab::vetting::PhysicsTarget;
+use gaitlab_physics::overrides::Overrides;
+
+/// Fit the boat model's p, c_v and c_θ (q held: the scale gauge) to the physics model
+/// by least squares, from a designed set of leg transitions (the paper's Examples 1-4
+/// and every regime of eq 18), each executed from a settled stance. Writes the
+/// parameter file (for `--boat-params`) with the residuals and every transition,
+/// calibration.csv and calibration.svg (predicted vs measured) beside it, and prints
+/// where the boat's linear form fits and where it fails.
+#[derive(Args, Debug)]
+pub struct CalibrateArgs {
+    /// Robot description to measure [default: the embedded OCT1-b].
+    #[arg(long, value_name = "FILE")]
+    pub urdf: Option<PathBuf>,
+    /// Override a model parameter of the physics robot, NAME=VALUE, repeatable.
+    #[arg(long = "set", value_name = "NAME=VALUE", long_help = set_help())]
+    pub set: Vec<String>,
+    /// TOML file of physics parameters (any subset of the `[physics]` table of an
+    /// experiment file) [default: built-in].
+    #[arg(long, value_name = "FILE")]
+    pub physics: Option<PathBuf>,
+    /// Boat parameter file to start from: its q (the gauge), turn convention,
+    /// min_margin, support and noise are kept [default: the paper's].
+    #[arg(long = "boat-params", value_name = "FILE")]
+    pub boat_params: Option<PathBuf>,
+    /// Number of transitions to measure, the paper's Examples included (at least 8).
+    #[arg(long, default_value_t = 240, value_name = "N")]
+    pub transitions: usize,
+    /// Seed of the transition design.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Smallest stability margin (m) of every stance and move support designed, so
+    /// that no move falls.
+    #[arg(long = "min-margin", default_value_t = 0.02, value_name = "METRES")]
+    pub min_margin: f64,
+    /// Bootstrap resamples of the transitions for 95 % intervals of p, c_v and c_θ
+    /// (0: none).
+    #[arg(long, default_value_t = 200, value_name = "N")]
+    pub bootstrap: usize,
+    /// The parameter file to write [default: results/calibration/boat-params.toml];
+    /// calibration.csv and calibration.svg go beside it.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub progress: QuietArgs,
+}
+
+pub fn run(a: CalibrateArgs) -> Result<()> {
+    let settings = DesignSettings {
+        transitions: a.transitions,
+        seed: a.seed,
+        min_margin: a.min_margin,
+        bootstrap: a.bootstrap,
+    };
+    // The lab names the setting (`calibration.transitions`); the user typed a flag.
+    settings.validate().map_err(|e| {
+        anyhow::anyhow!(
+            "--{}",
+            e.trim_start_matches("calibration.").replace('_', "-")
+        )
+    })?;
+    let overrides = Overrides::parse(&a.set)?;
+    let physics = inputs::load_physics(a.physics.as_deref())?;
+    let base = match &a.boat_params {
+        Some(p) => boat_params::load_params(p)?,
+        None => BoatParams::default(),
+    };
+    let (xml, label) = gaitlab_core::oct1b::urdf_text_or_embedded(a.urdf.as_deref())?;
+    let target = PhysicsTarget {
+        urdf_xml: &xml,
+        urdf_label: &label,
+        overrides: &overrides,
+        physics: &physics,
+    };
+    let out = a.out.clone().unwrap_or_else(|| {
+        Path::new("results")
+            .join("calibration")
+            .join("boat-params.toml")
+    });
+    let pb = progress(settings.transitions as u64, a.progress.quiet, "transitions");
+    pb.set_message("calibrating the boat on physics");
+    let started = Instant::now();
+    let (c, record) = calibration::run(&target, &base, &settings, &|| pb.inc(1))?;
+    pb.finish_and_clear();
+    calibration::write(&out, &c, record)?;
+    say!("{}", c.markdown().trim_end());
+    say!(
+        "\nWrote {} (use it with --boat-params), calibration.csv and calibration.svg beside it ({:.2} s)",
+        out.display(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}

@@ -1,0 +1,94 @@
+//! What several commands share: flag groups (flattened into their commands, so that a
+//! flag reads the same everywhere), the value enums of `--turn`, `--body` and
+//! `--placement`, the long help of `--set`, and the Ctrl-C flag.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+use anyhow::{Context, Result};
+use clap::Args;
+
+use gaitlab_boat::boat::TurnConvention;
+use gaitlab_lab::crosscheck::Placement;
+use gaitlab_physics::overrides;
+
+/// `--quiet` of the commands with a progress bar.
+#[derive(Args, Debug)]
+pub struct QuietArgs {
+    /// Hide the progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// `--hardware` of the commands that talk to servos.
+#[derive(Args, Debug)]
+pub struct HardwareArgs {
+    /// Hardware map (TOML) [default: the shipped models/oct1b.hardware.toml].
+    #[arg(long, value_name = "FILE")]
+    pub hardware: Option<PathBuf>,
+}
+
+/// `--turn` of `boat`: which way a positive moment turns the body.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum TurnArg {
+    /// Eq (20) as printed, M = F^l − F^r, positive M turns left (reproduces Examples 2–4
+    /// literally, although left legs pushing forward physically turn the body right).
+    Paper,
+    /// M = F^r − F^l: the side that pushes harder turns the body toward the other side.
+    /// The default: the rapier model of OCT1-b turns this way (docs/physics.md).
+    Physical,
+}
+
+impl From<TurnArg> for TurnConvention {
+    fn from(t: TurnArg) -> Self {
+        match t {
+            TurnArg::Physical => TurnConvention::Physical,
+            TurnArg::Paper => TurnConvention::Paper,
+        }
+    }
+}
+
+/// `--body` of `virtual-robot`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum BodyArg {
+    Boat,
+    Physics,
+}
+
+/// `--placement` of `stability --physics`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum PlacementArg {
+    Static,
+    FromStanding,
+}
+
+impl From<PlacementArg> for Placement {
+    fn from(p: PlacementArg) -> Self {
+        match p {
+            PlacementArg::Static => Placement::Static,
+            PlacementArg::FromStanding => Placement::FromStanding,
+        }
+    }
+}
+
+/// The long help of `--set`: every known name with its meaning.
+pub fn set_help() -> String {
+    let mut s = String::from(
+        "Override a model parameter without editing the URDF, NAME=VALUE; repeatable. The \
+         values used are recorded in every report. Names:",
+    );
+    for (name, meaning) in overrides::KNOWN {
+        s.push_str(&format!("\n  {name:<10} {meaning}"));
+    }
+    s
+}
+
+/// A flag set by Ctrl-C or SIGTERM.
+pub fn stop_flag() -> Result<Arc<AtomicBool>> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let s = stop.clone();
+    ctrlc::set_handler(move || s.store(true, Ordering::Relaxed))
+        .context("cannot install the Ctrl-C handler")?;
+    Ok(stop)
+}

@@ -1,0 +1,77 @@
+//! `gaitlab deploy`: a vetted rule set run on the servos (or dry). The lab checks, runs
+//! and writes; this file installs the Ctrl-C flag and prints.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use clap::Args;
+
+use super::common::{stop_flag, HardwareArgs};
+use gaitlab_lab::deploy::{self, DeployIo, DeployRequest};
+
+/// Run a vetted rule set on the servos over a serial port (or on the virtual robot's
+/// pseudo-terminal): refuses a rule set without a passing vetting report, or one whose
+/// rule set, URDF or parameters changed since vetting. There is no pose sensor: the
+/// rule set runs --commands commands, learning frozen. Writes run.csv (per command the
+/// measured angles and currents), leg_angles.svg and deploy.json to --out.
+#[derive(Args, Debug)]
+pub struct DeployArgs {
+    /// Rule set (rules.json).
+    #[arg(long, value_name = "FILE")]
+    pub rules: PathBuf,
+    /// Its vetting report (vetting.json from `vet` or `experiment`).
+    #[arg(long, value_name = "FILE", required_unless_present = "force_unvetted")]
+    pub report: Option<PathBuf>,
+    #[command(flatten)]
+    pub hardware: HardwareArgs,
+    /// Serial port [default: the hardware map's `port`].
+    #[arg(long, value_name = "PATH")]
+    pub port: Option<String>,
+    /// Do not open a port: run against built-in virtual servos and print every packet
+    /// that would be sent, as hex, one per line.
+    #[arg(long)]
+    pub dry_run: bool,
+    /// Deploy without a passing, matching vetting report. Loud, and recorded in
+    /// deploy.json.
+    #[arg(long)]
+    pub force_unvetted: bool,
+    /// Commands to run.
+    #[arg(long, default_value_t = 50, value_name = "N")]
+    pub commands: usize,
+    /// Output directory [default: `deploy/` beside the rule set].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Seed of the classifier system's choices [default: the rule set's seed].
+    #[arg(long)]
+    pub seed: Option<u64>,
+}
+
+pub fn run(a: DeployArgs) -> Result<()> {
+    let request = DeployRequest {
+        rules: &a.rules,
+        report: a.report.as_deref(),
+        hardware: a.hardware.hardware.as_deref(),
+        port: a.port.as_deref(),
+        dry_run: a.dry_run,
+        force_unvetted: a.force_unvetted,
+        commands: a.commands,
+        out: a.out.as_deref(),
+        seed: a.seed,
+    };
+    let io = DeployIo {
+        stop: stop_flag()?,
+        warn: &|warning| eprintln!("{warning}"),
+        packets: Box::new(std::io::stdout()),
+    };
+    let done = deploy::deploy(&request, io)?;
+    if !a.dry_run {
+        say!(
+            "{}: {} commands on {}, torque off. Log in {}",
+            a.rules.display(),
+            done.record.cycles,
+            done.record.port,
+            done.dir.display()
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,107 @@
+//! `gaitlab experiment`: an experiment file run by the lab (learning, vetting, sweeps,
+//! families; with arms, a comparison of boat models), its table printed. The progress
+//! bar follows the phases.
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::time::Instant;
+
+use anyhow::Result;
+use clap::Args;
+
+use super::common::{set_help, QuietArgs};
+use super::progress::{progress, style, Ticker};
+use gaitlab_lab::boat_params;
+use gaitlab_lab::comparison;
+use gaitlab_lab::experiment::{self, ExperimentFile};
+use gaitlab_physics::overrides::Overrides;
+
+/// Run an experiment file: one learning run per seed on the boat model (the paper: 10
+/// seeds x 90 episodes), then each learned rule set vetted on the physics model (the
+/// transfer table; paper: 7 of 10 ran the real robot), an optional sweep of one model
+/// parameter and an optional family of perturbed robots. Prints the table; writes
+/// summary.csv, summary.md, every run's outputs in seed-<n>/ and its vetting in
+/// seed-<n>/vet/. With [[arm]] tables (experiments/reality-gap.toml) it does all of
+/// this once per boat model, in <arm>/, and writes comparison.md, .csv and .svg.
+#[derive(Args, Debug)]
+pub struct ExperimentArgs {
+    /// The experiment file, e.g. experiments/paper.toml.
+    pub file: PathBuf,
+    /// Output directory [default: results/<name>].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Override a model parameter of the physics model the rule sets are vetted on,
+    /// NAME=VALUE, repeatable; replaces the same name in the file's [set] table.
+    #[arg(long = "set", value_name = "NAME=VALUE", long_help = set_help())]
+    pub set: Vec<String>,
+    /// Boat parameter file (`[boat]` table, e.g. written by `gaitlab calibrate`);
+    /// replaces the experiment's `[boat]` table (arms that name their own keep them).
+    #[arg(long = "boat-params", value_name = "FILE")]
+    pub boat_params: Option<PathBuf>,
+    #[command(flatten)]
+    pub progress: QuietArgs,
+}
+
+pub fn run(a: ExperimentArgs) -> Result<()> {
+    let mut exp = ExperimentFile::load(&a.file)?;
+    exp.set = exp.set.merged(&Overrides::parse(&a.set)?);
+    if let Some(b) = &a.boat_params {
+        exp.boat = boat_params::load_params(b)?;
+    }
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("results").join(&exp.name));
+    let pb = progress(
+        (exp.seeds.len() * exp.episodes) as u64,
+        a.progress.quiet,
+        "episodes",
+    );
+    pb.set_message(format!("{}: learning, {} seeds", exp.name, exp.seeds.len()));
+    let started = Instant::now();
+    // The phase of a comparison, so that the vetting message names its arm.
+    let phase = Mutex::new(exp.name.clone());
+    let vet_start = |budget: u64| {
+        // Trials end at the goal, so the bar is an upper bound of the work left.
+        pb.set_position(0);
+        pb.set_length(budget);
+        let what = phase.lock().map(|p| p.clone()).unwrap_or_default();
+        pb.set_message(format!("{what}: vetting on physics"));
+        pb.set_style(style(
+            "{msg} [{bar:40}] {pos}/{len} commands at most ({elapsed})",
+        ));
+    };
+    let ticker = Ticker::new(&pb);
+    let on_arm = |arm: &str, units: u64| {
+        // Each phase of a comparison (the calibration, then every arm's learning and
+        // vetting) starts the bar over.
+        ticker.reset();
+        let what = format!("{}: {arm}", exp.name);
+        if let Ok(mut p) = phase.lock() {
+            p.clone_from(&what);
+        }
+        pb.set_position(0);
+        pb.set_length(units.max(1));
+        pb.set_message(what);
+        pb.set_style(style("{msg} [{bar:40}] {pos}/{len} ({elapsed})"));
+    };
+    let progress = experiment::Progress {
+        on_arm: &on_arm,
+        on_episode: &|| pb.inc(1),
+        on_vet_start: &vet_start,
+        on_command: &|| ticker.tick(),
+    };
+    let text = if exp.arms.is_empty() {
+        experiment::run(&exp, &out, &progress)?.markdown()
+    } else {
+        comparison::run(&exp, &out, &progress)?.markdown()
+    };
+    pb.finish_and_clear();
+    say!("{}", text.trim_end());
+    say!(
+        "\nOutputs in {} ({:.2} s)",
+        out.display(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}

@@ -1,0 +1,67 @@
+//! `gaitlab learn`: one learning run on the boat model, its outputs written by the lab.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Result};
+use clap::Args;
+
+use super::progress::progress;
+use gaitlab_lab::boat_params;
+use gaitlab_lab::experiment::ExperimentFile;
+use gaitlab_lab::learning::learn;
+use gaitlab_lab::outputs;
+
+/// One learning run on the boat model: writes rules.json, history.csv, steps.csv and
+/// the plots (paper Figs 10-13) to the output directory.
+#[derive(Args, Debug)]
+pub struct LearnArgs {
+    /// Seed of the run; the same seed gives byte-identical outputs.
+    #[arg(long)]
+    pub seed: u64,
+    /// Number of episodes [default: the experiment's, 90 for the paper].
+    #[arg(long)]
+    pub episodes: Option<usize>,
+    /// Output directory (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Experiment file (TOML) with the parameters [default: the paper's values].
+    #[arg(long, value_name = "FILE")]
+    pub experiment: Option<PathBuf>,
+    /// Boat parameter file (`[boat]` table, e.g. written by `gaitlab calibrate`);
+    /// replaces the experiment's `[boat]` table.
+    #[arg(long = "boat-params", value_name = "FILE")]
+    pub boat_params: Option<PathBuf>,
+}
+
+pub fn run(a: LearnArgs) -> Result<()> {
+    let mut exp = match &a.experiment {
+        Some(p) => ExperimentFile::load(p)?,
+        None => ExperimentFile::default(),
+    };
+    if let Some(b) = &a.boat_params {
+        exp.boat = boat_params::load_params(b)?;
+    }
+    let episodes = a.episodes.unwrap_or(exp.episodes);
+    if episodes == 0 {
+        bail!("--episodes must be at least 1");
+    }
+    let seed = a.seed;
+    let (robot, label) = exp.robot()?;
+    let pb = progress(episodes as u64, false, "episodes");
+    pb.set_message(format!("seed {seed}"));
+    let run = learn(&robot, &exp.learning_params(), seed, episodes, &mut |_| {
+        pb.inc(1)
+    });
+    pb.finish_and_clear();
+    let (s, _) = outputs::write_run(&a.out, &run, &label, &exp.trajectory_episodes)?;
+    say!(
+        "seed {seed}: goal reached in {} of {episodes} episodes ({} of the last {}); steps stabilized at episode {}; {} rules. Outputs in {}",
+        s.goals,
+        s.late_goals,
+        s.late_window,
+        s.stabilized_episode.map_or("-".into(), |e| e.to_string()),
+        s.final_rules,
+        a.out.display()
+    );
+    Ok(())
+}

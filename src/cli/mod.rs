@@ -1,0 +1,67 @@
+//! The command line's grammar: the [`Cli`] parser and one [`Cmd`] variant per command,
+//! each wrapping the flags of its file in this directory, and [`run`], which hands the
+//! parsed flags to that command.
+
+use std::process::ExitCode;
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+
+/// Print a line to stdout; a closed pipe (`gaitlab stability | head -1`) is not an error.
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout().lock(), $($t)*);
+    }};
+}
+
+mod boat;
+mod calibrate;
+mod common;
+mod deploy;
+mod experiment;
+mod learn;
+mod progress;
+mod stability;
+mod trial;
+mod vet;
+mod virtual_robot;
+
+/// Emergent gaits for the eight-legged OCT1-b: a learning classifier system (Svinin,
+/// Yamada & Ueda 2001) learns to walk toward a light on the paper's "virtual boat" model.
+#[derive(Parser, Debug)]
+#[command(name = "gaitlab", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Cmd,
+}
+
+// The help of each command is the doc comment of its flags' struct, in its file.
+#[derive(Subcommand, Debug)]
+enum Cmd {
+    Boat(boat::BoatArgs),
+    Stability(stability::StabilityArgs),
+    Learn(learn::LearnArgs),
+    Trial(trial::TrialArgs),
+    Vet(vet::VetArgs),
+    VirtualRobot(virtual_robot::VirtualRobotArgs),
+    Deploy(deploy::DeployArgs),
+    Experiment(experiment::ExperimentArgs),
+    Calibrate(calibrate::CalibrateArgs),
+}
+
+/// Run the command; its exit status when it ran (`vet` fails with 2).
+pub fn run(cli: Cli) -> Result<ExitCode> {
+    match cli.command {
+        Cmd::Boat(a) => boat::run(a)?,
+        Cmd::Stability(a) => stability::run(a)?,
+        Cmd::Learn(a) => learn::run(a)?,
+        Cmd::Trial(a) => trial::run(a)?,
+        Cmd::Vet(a) => return vet::run(a),
+        Cmd::VirtualRobot(a) => virtual_robot::run(a)?,
+        Cmd::Deploy(a) => deploy::run(a)?,
+        Cmd::Experiment(a) => experiment::run(a)?,
+        Cmd::Calibrate(a) => calibrate::run(a)?,
+    }
+    Ok(ExitCode::SUCCESS)
+}

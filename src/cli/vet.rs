@@ -1,0 +1,130 @@
+//! `gaitlab vet`: a learned rule set vetted on the physics model; the verdict decides
+//! the exit status (0 pass, 2 fail, 1 error).
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{bail, Result};
+use clap::Args;
+
+use super::common::{set_help, QuietArgs};
+use super::progress::{progress, Ticker};
+use gaitlab_lab::boat_params;
+use gaitlab_lab::inputs;
+use gaitlab_lab::vetting::{self, PhysicsTarget, VetSettings};
+use gaitlab_lcs::episode::Mode;
+use gaitlab_physics::overrides::Overrides;
+
+/// Vet a learned rule set on the rapier3d physics model of OCT1-b (the paper's trial
+/// motion, with the physics model standing in for the robot): writes vetting.json
+/// (verdict, figures, SHA-256 of rule set, URDF and parameters), steps.csv,
+/// leg_angles.svg (Fig 15), gait.svg and trajectory.svg (Fig 14).
+///
+/// Exit status: 0 when the rule set passes, 2 when it was vetted and failed, 1 on an
+/// error.
+#[derive(Args, Debug)]
+pub struct VetArgs {
+    /// Rule set written by `learn` or `experiment` (rules.json).
+    #[arg(long, value_name = "FILE")]
+    pub rules: PathBuf,
+    /// Robot description to vet on [default: the one the rule set was learned with].
+    #[arg(long, value_name = "FILE")]
+    pub urdf: Option<PathBuf>,
+    /// Number of trials, each from the rule set as learned, run in parallel; the rule
+    /// set passes only if every trial passes.
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub trials: usize,
+    /// Output directory [default: `vet/` beside the rule set].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Evaluate without learning (no credit assignment, no new rules); by default
+    /// the classifier system keeps learning during each trial, as in the paper.
+    #[arg(long)]
+    pub frozen: bool,
+    /// Seed of the trials' random streams [default: the rule set's seed].
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Override a model parameter, NAME=VALUE, repeatable. Names: friction, body_mass,
+    /// leg_scale, effort, velocity, kp, kd (see `gaitlab vet --help`).
+    #[arg(long = "set", value_name = "NAME=VALUE", long_help = set_help())]
+    pub set: Vec<String>,
+    /// TOML file of physics parameters (any subset of the `[physics]` table of an
+    /// experiment file: dt, ground_friction, motor_stiffness, ...) [default: built-in].
+    #[arg(long, value_name = "FILE")]
+    pub physics: Option<PathBuf>,
+    /// Boat parameter file (e.g. from `gaitlab calibrate`) whose per-move predictions
+    /// are checked against the physics trials (`boat_prediction` in vetting.json, not
+    /// part of the verdict) [default: the boat the rule set learned on].
+    #[arg(long = "boat-params", value_name = "FILE")]
+    pub boat_params: Option<PathBuf>,
+    #[command(flatten)]
+    pub progress: QuietArgs,
+}
+
+pub fn run(a: VetArgs) -> Result<ExitCode> {
+    if a.trials == 0 {
+        bail!("--trials must be at least 1");
+    }
+    let overrides = Overrides::parse(&a.set)?;
+    let physics = inputs::load_physics(a.physics.as_deref())?;
+    let (bytes, file) = inputs::read_rule_set(&a.rules)?;
+    let (xml, label) = match &a.urdf {
+        Some(p) => gaitlab_core::oct1b::urdf_text_or_embedded(Some(p))?,
+        None => inputs::recorded_urdf(&file, &a.rules)?,
+    };
+    let target = PhysicsTarget {
+        urdf_xml: &xml,
+        urdf_label: &label,
+        overrides: &overrides,
+        physics: &physics,
+    };
+    let settings = VetSettings {
+        enabled: true,
+        trials: a.trials,
+        mode: if a.frozen {
+            Mode::Frozen
+        } else {
+            Mode::Learning
+        },
+        seed: a.seed,
+    };
+    let total = (a.trials * file.params.task.max_steps) as u64;
+    let pb = progress(total, a.progress.quiet, "commands");
+    pb.set_message(format!("vetting {}", a.rules.display()));
+    let started = Instant::now();
+    let ticker = Ticker::new(&pb);
+    let (boat, boat_source) = match &a.boat_params {
+        Some(p) => (boat_params::load_params(p)?, p.display().to_string()),
+        None => (file.params.boat.clone(), "rule set".to_string()),
+    };
+    let v = vetting::vet_with_boat(
+        &file,
+        &bytes,
+        &a.rules.display().to_string(),
+        &target,
+        &settings,
+        (&boat, &boat_source),
+        &|| ticker.tick(),
+    )?;
+    pb.finish_and_clear();
+    let dir = a
+        .out
+        .clone()
+        .unwrap_or_else(|| a.rules.parent().unwrap_or(Path::new(".")).join("vet"));
+    vetting::write_vetting(&dir, &v, &file.params.task)?;
+    say!("{}: {}", a.rules.display(), v.report.headline());
+    if !v.report.verdict.passed {
+        say!("  {}", v.report.verdict.reason);
+    }
+    say!(
+        "Report in {} ({:.2} s)",
+        dir.join("vetting.json").display(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(if v.report.verdict.passed {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(2)
+    })
+}

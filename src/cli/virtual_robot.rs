@@ -1,0 +1,104 @@
+//! `gaitlab virtual-robot`: the servos of a hardware map answering on a pseudo-terminal,
+//! moved by a body model, until Ctrl-C or SIGTERM; for testing `deploy` without
+//! hardware.
+
+use std::time::Duration;
+
+use anyhow::{Context, Result};
+use clap::Args;
+
+use super::common::{stop_flag, BodyArg, HardwareArgs};
+use gaitlab_boat::boat::{BoatModel, BoatParams};
+use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
+use gaitlab_core::robot::RobotSpec;
+use gaitlab_lab::inputs;
+use gaitlab_physics::{PhysicsModel, PhysicsParams};
+use gaitlab_servo::virtual_robot::{self, Faults, Pty};
+use gaitlab_servo::virtual_servos::VirtualServos;
+
+/// Answer as the 16 Dynamixel servos of a hardware map on a pseudo-terminal, their
+/// motion from a body model: prints the device path as the first line of stdout,
+/// then serves until interrupted (Ctrl-C or SIGTERM). For testing `deploy` without
+/// hardware; the fault flags exercise its safety paths.
+#[derive(Args, Debug)]
+pub struct VirtualRobotArgs {
+    #[command(flatten)]
+    pub hardware: HardwareArgs,
+    /// The body model behind the servos: `boat` (Table 1 angles exactly) or `physics`
+    /// (the rapier model of the embedded URDF).
+    #[arg(long, value_enum, default_value_t = BodyArg::Boat)]
+    pub body: BodyArg,
+    /// Probability that a reply is lost, 0..1.
+    #[arg(long, default_value_t = 0.0, value_name = "P")]
+    pub drop: f64,
+    /// Probability that a reply is corrupted (one byte flipped), 0..1.
+    #[arg(long, default_value_t = 0.0, value_name = "P")]
+    pub corrupt: f64,
+    /// Delay before every reply, milliseconds.
+    #[arg(long, default_value_t = 0, value_name = "MS")]
+    pub delay_ms: u64,
+    /// Report a present current over its limit on this joint (URDF name, e.g. R1_alpha).
+    #[arg(long, value_name = "JOINT")]
+    pub over_current: Option<String>,
+    /// Answer this many instruction packets, then go silent.
+    #[arg(long, value_name = "N")]
+    pub stop_after: Option<u64>,
+    /// Seed of the fault injection.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+}
+
+pub fn run(a: VirtualRobotArgs) -> Result<()> {
+    let robot = RobotSpec::oct1b();
+    let (map, _) = inputs::load_hardware(a.hardware.hardware.as_deref(), &robot)?;
+    let mut faults = Faults {
+        drop: a.drop,
+        corrupt: a.corrupt,
+        delay: Duration::from_millis(a.delay_ms),
+        over_current: None,
+        stop_after: a.stop_after,
+    };
+    faults.validate().map_err(anyhow::Error::msg)?;
+    if let Some(name) = &a.over_current {
+        let names = robot.joint_names();
+        faults.over_current = Some(names.iter().position(|n| n == name).with_context(|| {
+            format!(
+                "--over-current {name}: no such joint; joints: {}",
+                names.join(", ")
+            )
+        })?);
+    }
+    let stop = stop_flag()?;
+    let mut pty = Pty::open()?;
+    say!("{}", pty.path);
+    let (stats, torque) = match a.body {
+        BodyArg::Boat => {
+            let body = BoatModel::new(robot.clone(), BoatParams::default());
+            let mut servos = VirtualServos::new(&map, &robot, body, a.seed)
+                .unwrap_or_else(|never| match never {});
+            let stats = virtual_robot::serve(&mut pty.master, &mut servos, &faults, a.seed, &stop)?;
+            (stats, servos.any_torque_on())
+        }
+        BodyArg::Physics => {
+            let body = PhysicsModel::new(
+                &robot,
+                OCT1B_URDF,
+                EMBEDDED_URDF_LABEL,
+                PhysicsParams::default(),
+            )?;
+            let mut servos = VirtualServos::new(&map, &robot, body, a.seed)?;
+            let stats = virtual_robot::serve(&mut pty.master, &mut servos, &faults, a.seed, &stop)?;
+            (stats, servos.any_torque_on())
+        }
+    };
+    eprintln!(
+        "virtual robot stopped: {} instructions, {} replies ({} dropped, {} corrupted), {} undecodable; torque {}",
+        stats.instructions,
+        stats.replies,
+        stats.dropped,
+        stats.corrupted,
+        stats.undecodable,
+        if torque { "ON" } else { "off" }
+    );
+    Ok(())
+}
