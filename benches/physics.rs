@@ -17,7 +17,7 @@
 //!   with the current code). Printed: seed, simulated time and falls of each trial.
 //! - `vet/all_10_rule_sets`: the vetting part of `gaitlab experiment
 //!   experiments/paper.toml`: the 10 rule sets of seeds 1..=10 (learned in setup) vetted
-//!   with `experiment::parallel_map`, default vet settings, no file output. Printed: how
+//!   with `parallel::parallel_map`, default vet settings, no file output. Printed: how
 //!   many passed.
 
 use std::hint::black_box;
