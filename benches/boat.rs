@@ -5,7 +5,7 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
-use gaitlab_boat::boat::{BoatModel, BoatParams};
+use gaitlab_boat::{BoatModel, BoatParams};
 use gaitlab_core::action::Command;
 use gaitlab_core::body::Pose;
 use gaitlab_core::robot::RobotSpec;

@@ -10,7 +10,7 @@ use std::path::Path;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
-use gaitlab_boat::boat::BoatParams;
+use gaitlab_boat::BoatParams;
 use gaitlab_core::urdf;
 use gaitlab_lab::calibration;
 use gaitlab_lab::experiment::comparison;

@@ -14,7 +14,7 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use gaitlab_boat::boat::{BoatModel, BoatParams};
+use gaitlab_boat::{BoatModel, BoatParams};
 use gaitlab_core::action::Command;
 use gaitlab_core::body::Body;
 use gaitlab_core::robot::RobotSpec;

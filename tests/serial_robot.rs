@@ -6,7 +6,7 @@
 use std::path::Path;
 use std::sync::{Arc, Mutex};
 
-use gaitlab_boat::boat::{BoatModel, BoatParams};
+use gaitlab_boat::{BoatModel, BoatParams};
 use gaitlab_core::action::Command;
 use gaitlab_core::body::{Body, Pose};
 use gaitlab_core::robot::RobotSpec;

@@ -9,7 +9,7 @@ use clap::Args;
 
 use super::common::{set_help, QuietArgs};
 use super::progress::progress;
-use gaitlab_boat::boat::BoatParams;
+use gaitlab_boat::BoatParams;
 use gaitlab_lab::calibration::params_file as boat_params;
 use gaitlab_lab::calibration::{self, DesignSettings};
 use gaitlab_lab::inputs;

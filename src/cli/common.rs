@@ -9,7 +9,7 @@ use std::sync::Arc;
 use anyhow::{Context, Result};
 use clap::Args;
 
-use gaitlab_boat::boat::TurnConvention;
+use gaitlab_boat::TurnConvention;
 use gaitlab_lab::crosscheck::Placement;
 use gaitlab_physics::overrides;
 

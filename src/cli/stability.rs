@@ -11,7 +11,7 @@ use indicatif::ProgressBar;
 
 use super::common::{set_help, PlacementArg, QuietArgs};
 use super::progress::{progress, Ticker};
-use gaitlab_boat::boat::BoatParams;
+use gaitlab_boat::BoatParams;
 use gaitlab_core::stability;
 use gaitlab_lab::crosscheck::{self, CrossCheckRequest, RunProgress};
 

@@ -1,5 +1,17 @@
 //! The paper's minimal "virtual boat" model of OCT1-b (§4, eqs 16-25), a
 //! [`gaitlab_core::body::Body`], with its parameters and optional noise.
+//!
+//! Files: `params` (p, q, c_v, c_θ and the options), `noise` (per-step noise and
+//! per-episode randomization), `model` (eqs 16-25 and the `Body`). Dependencies run one
+//! way: model -> params -> noise.
 
-pub mod boat;
+pub mod model;
 pub mod noise;
+pub mod params;
+
+pub use model::{
+    advance, motion, side_force, transition_supports, BoatModel, BoatMotion, BoatStep, SideCounts,
+    NOISE_STREAM,
+};
+pub use noise::BoatNoise;
+pub use params::{BoatParams, Support, TurnConvention};

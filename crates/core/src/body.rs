@@ -1,6 +1,6 @@
-//! The `Body` trait: what the episode loop drives. The boat model implements it now; the
-//! physics model and the serial robot implement the same trait, so learning, vetting and
-//! deployment share one loop (docs/decisions.md §2).
+//! The `Body` trait: what the episode loop drives. The boat model, the physics model and
+//! the serial robot (and the virtual servos' bodies) implement it, so learning, vetting
+//! and deployment share one loop (docs/decisions.md §2).
 
 use rand::RngCore;
 

@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::action::Command;
+use crate::body::Pose;
 
 /// One episode of a learning run: a row of `history.csv`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -49,4 +50,44 @@ pub struct StepRecord {
     pub payoff: f64,
     /// The commanded configuration was statically stable.
     pub stable: bool,
+}
+
+/// The path of the body centre through `steps` (metres), starting at `start`: what the
+/// trajectory plots draw, the same for an episode on the boat, a boat trial and a
+/// physics trial.
+pub fn path<'a>(start: Pose, steps: impl IntoIterator<Item = &'a StepRecord>) -> Vec<(f64, f64)> {
+    std::iter::once((start.x, start.y))
+        .chain(steps.into_iter().map(|s| (s.x, s.y)))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_path_starts_at_the_start_and_follows_the_steps() {
+        let step = |x: f64, y: f64| StepRecord {
+            episode: 1,
+            step: 1,
+            command: "11111111".parse().unwrap(),
+            winner: 0,
+            x,
+            y,
+            theta: 0.0,
+            payoff: 0.0,
+            stable: true,
+        };
+        let start = Pose {
+            x: 0.5,
+            y: -0.25,
+            theta: 1.0,
+        };
+        let steps = [step(1.0, 2.0), step(3.0, 4.0)];
+        assert_eq!(
+            path(start, &steps),
+            vec![(0.5, -0.25), (1.0, 2.0), (3.0, 4.0)]
+        );
+        assert_eq!(path(start, &[]), vec![(0.5, -0.25)]);
+    }
 }

@@ -5,6 +5,7 @@
 pub mod action;
 pub mod body;
 pub mod history;
+pub mod interruptible;
 pub mod oct1b;
 pub mod robot;
 pub mod stability;

@@ -71,7 +71,7 @@ pub struct CrossCheckOptions {
 impl Default for CrossCheckOptions {
     fn default() -> Self {
         CrossCheckOptions {
-            min_margin: gaitlab_boat::boat::BoatParams::default().min_margin,
+            min_margin: gaitlab_boat::BoatParams::default().min_margin,
             placement: Placement::Static,
             chunks: None,
         }

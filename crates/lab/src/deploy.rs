@@ -6,10 +6,10 @@
 //! run, switch the torque off, then write the log.
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, Mutex};
 
-use rand::{RngCore, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
@@ -19,9 +19,9 @@ use crate::outputs::{write_csv, OutputError};
 use crate::provenance::sha256_hex;
 use crate::ruleset::RuleSetFile;
 use crate::vetting::VetReport;
-use gaitlab_boat::boat::{BoatModel, BoatParams};
-use gaitlab_core::action::{Command, N_JOINTS};
-use gaitlab_core::body::{Body, Observation, Pose};
+use gaitlab_boat::{BoatModel, BoatParams};
+use gaitlab_core::action::N_JOINTS;
+use gaitlab_core::interruptible::Interruptible;
 use gaitlab_core::task::TaskParams;
 use gaitlab_core::urdf::{self, UrdfError};
 use gaitlab_lcs::classifier::ClassifierSystem;
@@ -89,44 +89,6 @@ pub fn check(
         });
     }
     Ok(())
-}
-
-/// A body that stops with an error once `stop` is set (Ctrl-C): the episode loop ends,
-/// the robot is dropped, its torque goes off.
-pub struct Interruptible<B> {
-    pub body: B,
-    pub stop: Arc<AtomicBool>,
-}
-
-/// The error of an interrupted body.
-#[derive(Debug, thiserror::Error)]
-pub enum Interrupted<E: std::error::Error + 'static> {
-    #[error("interrupted (Ctrl-C): torque switched off")]
-    Stop,
-    #[error(transparent)]
-    Body(E),
-}
-
-impl<B: Body> Body for Interruptible<B> {
-    type Error = Interrupted<B::Error>;
-
-    fn reset(&mut self, command: &Command, pose: Pose) -> Result<Observation, Self::Error> {
-        if self.stop.load(Ordering::Relaxed) {
-            return Err(Interrupted::Stop);
-        }
-        self.body.reset(command, pose).map_err(Interrupted::Body)
-    }
-
-    fn execute(
-        &mut self,
-        command: &Command,
-        rng: &mut dyn RngCore,
-    ) -> Result<Observation, Self::Error> {
-        if self.stop.load(Ordering::Relaxed) {
-            return Err(Interrupted::Stop);
-        }
-        self.body.execute(command, rng).map_err(Interrupted::Body)
-    }
 }
 
 /// One row of the run log.

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::files::{self, FileError};
-use gaitlab_boat::boat::{BoatModel, BoatParams, TurnConvention};
+use gaitlab_boat::{BoatModel, BoatParams, TurnConvention};
 use gaitlab_core::action::{Command, CommandParseError};
 use gaitlab_core::body::{Body, Pose};
 use gaitlab_core::urdf::UrdfError;

@@ -6,7 +6,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use gaitlab_boat::boat::{BoatModel, BoatParams};
+use gaitlab_boat::{BoatModel, BoatParams};
 use gaitlab_core::history::{EpisodeRecord, StepRecord};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::stats::median;

@@ -7,6 +7,7 @@ use crate::files::{self, FileError, PlotWriteError};
 use crate::learning::{summarize, LearningRun, RunSummary};
 use crate::ruleset::{RuleSetError, RuleSetFile};
 use gaitlab_core::action::Command;
+use gaitlab_core::history::path;
 use gaitlab_plot::{self as plot, Trajectory};
 
 /// Why a run's outputs could not be written.
@@ -42,17 +43,12 @@ pub fn default_trajectory_episodes(episodes: usize) -> Vec<usize> {
 
 /// The trajectory of one episode from the step log, starting at the task's start.
 pub fn episode_trajectory(run: &LearningRun, episode: usize) -> Trajectory {
-    let start = run.params.task.start_pose();
-    let mut points = vec![(start.x, start.y)];
-    points.extend(
-        run.steps
-            .iter()
-            .filter(|s| s.episode == episode)
-            .map(|s| (s.x, s.y)),
-    );
     Trajectory {
         label: format!("seed {} episode {episode}", run.seed),
-        points,
+        points: path(
+            run.params.task.start_pose(),
+            run.steps.iter().filter(|s| s.episode == episode),
+        ),
     }
 }
 

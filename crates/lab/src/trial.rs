@@ -10,7 +10,8 @@ use rand_chacha::ChaCha8Rng;
 use crate::files;
 use crate::outputs::{write_csv, OutputError};
 use crate::ruleset::RuleSetFile;
-use gaitlab_boat::boat::BoatModel;
+use gaitlab_boat::BoatModel;
+use gaitlab_core::history::path;
 use gaitlab_core::history::{EpisodeRecord, StepRecord};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::task::TaskParams;
@@ -61,9 +62,7 @@ pub fn write_trial(dir: &Path, trial: &Trial, task: &TaskParams) -> Result<(), O
             &commands,
         ),
     )?;
-    let start = task.start_pose();
-    let mut points = vec![(start.x, start.y)];
-    points.extend(trial.steps.iter().map(|s| (s.x, s.y)));
+    let points = path(task.start_pose(), &trial.steps);
     files::write_plot(
         &dir.join("trajectory.svg"),
         plot::trajectories(

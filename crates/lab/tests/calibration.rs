@@ -2,7 +2,7 @@
 //! from the boat itself under noise, in every regime of eq (18) and in both turn
 //! conventions; against physics it reports its residuals.
 
-use gaitlab_boat::boat::{motion, BoatParams, TurnConvention};
+use gaitlab_boat::{motion, BoatParams, TurnConvention};
 use gaitlab_core::action::Command;
 use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
 use gaitlab_core::robot::RobotSpec;

@@ -7,7 +7,7 @@ use std::path::Path;
 use dynamixel2::instructions::SyncWriteData;
 use dynamixel2::Bus;
 use dynamixel_p2::x_series;
-use gaitlab_boat::boat::{BoatModel, BoatParams};
+use gaitlab_boat::{BoatModel, BoatParams};
 use gaitlab_core::action::Command;
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_servo::hardware::HardwareMap;

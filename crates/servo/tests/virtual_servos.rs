@@ -2,7 +2,7 @@
 //! the 16 servos of `models/oct1b.hardware.toml`, its motion from the boat model.
 
 use dynamixel_p2::{x_series, ErrorCode, Instruction, InstructionPacket, BROADCAST_ID};
-use gaitlab_boat::boat::{BoatModel, BoatParams};
+use gaitlab_boat::{BoatModel, BoatParams};
 use gaitlab_core::action::{Command, N_COMMANDS};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_servo::hardware::HardwareMap;

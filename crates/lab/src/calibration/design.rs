@@ -6,7 +6,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use gaitlab_boat::boat::{transition_supports, SideCounts};
+use gaitlab_boat::{transition_supports, SideCounts};
 use gaitlab_core::action::{Command, Leg, LegAction, N_LEGS};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::stability::MarginTable;
@@ -213,7 +213,7 @@ pub fn design(robot: &RobotSpec, settings: &DesignSettings) -> Vec<Transition> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use gaitlab_boat::boat::side_force;
+    use gaitlab_boat::side_force;
 
     #[test]
     fn thresholds_follow_eq_18() {

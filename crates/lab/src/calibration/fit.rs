@@ -5,7 +5,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::parallel::parallel_map;
-use gaitlab_boat::boat::{side_force, BoatParams, SideCounts, TurnConvention};
+use gaitlab_boat::{side_force, BoatParams, SideCounts, TurnConvention};
 use gaitlab_core::action::Command;
 
 use crate::calibration::measure::Measurement;

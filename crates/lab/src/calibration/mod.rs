@@ -35,7 +35,7 @@ use crate::files::{self, PlotWriteError};
 use crate::outputs::{self, OutputError};
 use crate::provenance::{sha256_hex, Hashed};
 use crate::vetting::PhysicsTarget;
-use gaitlab_boat::boat::BoatParams;
+use gaitlab_boat::BoatParams;
 use gaitlab_physics::PhysicsError;
 use gaitlab_plot::{self as plot, PredictionPanel};
 

@@ -12,7 +12,7 @@ use crate::calibration::fit::{Fit, Uncertainty};
 use crate::calibration::residuals::{Calibration, Residuals, TransitionRow};
 use crate::files::{self, FileError};
 use crate::provenance::Hashed;
-use gaitlab_boat::boat::BoatParams;
+use gaitlab_boat::BoatParams;
 use gaitlab_physics::Overrides;
 
 /// The `schema` of a file `gaitlab calibrate` writes.

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use gaitlab_boat::boat::{motion, BoatParams, SideCounts};
+use gaitlab_boat::{motion, BoatParams, SideCounts};
 use gaitlab_core::action::N_LEGS;
 use gaitlab_core::stats::{mean_abs, rms};
 

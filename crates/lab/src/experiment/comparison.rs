@@ -16,7 +16,7 @@ use crate::experiment::{
 use crate::files;
 use crate::outputs::{self, OutputError};
 use crate::vetting::{PhysicsTarget, TrialReport};
-use gaitlab_boat::boat::BoatParams;
+use gaitlab_boat::BoatParams;
 use gaitlab_core::stats::median;
 use gaitlab_plot::{self as plot, ArmBar};
 
@@ -83,7 +83,7 @@ impl ArmResult {
         let r = &self.result;
         let nominal = r.nominal_trials();
         let family = r.family_trials();
-        let (ft, fr, fnn) = r.family_counts();
+        let fc = r.family_counts();
         ComparisonRow {
             arm: self.name.clone(),
             p: self.boat.p,
@@ -95,9 +95,9 @@ impl ArmResult {
             runs: r.runs.len(),
             nominal_transferred: r.transferred(),
             nominal_reached_goal: nominal.iter().filter(|t| t.reached_goal).count(),
-            family_transferred: ft,
-            family_reached_goal: fr,
-            family_pairs: fnn,
+            family_transferred: fc.transferred,
+            family_reached_goal: fc.reached_goal,
+            family_pairs: fc.pairs,
             nominal_median_steps_to_goal: median_steps_to_goal(&nominal),
             family_median_steps_to_goal: median_steps_to_goal(&family),
             nominal_mean_falls: mean_falls(&nominal),

@@ -12,7 +12,7 @@ use crate::files::{self, FileError};
 use crate::learning::LearningParams;
 use crate::outputs::OutputError;
 use crate::vetting::{VetError, VetSettings};
-use gaitlab_boat::boat::BoatParams;
+use gaitlab_boat::BoatParams;
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::task::TaskParams;
 use gaitlab_core::urdf::UrdfError;

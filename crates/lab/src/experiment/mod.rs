@@ -22,6 +22,6 @@ pub mod transfer;
 pub use family::{overrides_label, FamilyRow, FamilyVet};
 pub use file::{Arm, ExperimentError, ExperimentFile, Sweep};
 pub use protocol::{learn_all, run, Progress};
-pub use summary::ExperimentResult;
+pub use summary::{ExperimentResult, FamilyCounts};
 pub use sweep::SweepRow;
 pub use transfer::{mean_falls, median_steps_to_goal, Transfer};

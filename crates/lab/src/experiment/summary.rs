@@ -34,6 +34,17 @@ pub(crate) struct SummaryRow {
     family_robots: Option<usize>,
 }
 
+/// How the (rule set, perturbed robot) pairs of a family fared.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FamilyCounts {
+    /// Pairs that passed vetting.
+    pub transferred: usize,
+    /// Pairs whose first trial reached the goal (falls allowed).
+    pub reached_goal: usize,
+    /// Pairs vetted.
+    pub pairs: usize,
+}
+
 /// The result of the protocol: one summary per seed, in seed order of the file.
 #[derive(Clone, Debug)]
 pub struct ExperimentResult {
@@ -82,16 +93,15 @@ impl ExperimentResult {
             .count()
     }
 
-    /// Every vetting on the family: (transferred, reached the goal, vetted).
-    pub fn family_counts(&self) -> (usize, usize, usize) {
-        let all = self.family.iter().flat_map(|f| &f.transfers);
-        let (mut t, mut r, mut n) = (0, 0, 0);
-        for v in all {
-            n += 1;
-            t += v.transferred() as usize;
-            r += v.first().is_some_and(|f| f.reached_goal) as usize;
+    /// Every vetting on the family, counted.
+    pub fn family_counts(&self) -> FamilyCounts {
+        let mut c = FamilyCounts::default();
+        for v in self.family.iter().flat_map(|f| &f.transfers) {
+            c.pairs += 1;
+            c.transferred += v.transferred() as usize;
+            c.reached_goal += v.first().is_some_and(|f| f.reached_goal) as usize;
         }
-        (t, r, n)
+        c
     }
 
     /// Reports of the first trial on the nominal robot.
@@ -228,7 +238,11 @@ impl ExperimentResult {
             ));
         }
         if fam {
-            let (t, r, n) = self.family_counts();
+            let FamilyCounts {
+                transferred: t,
+                reached_goal: r,
+                pairs: n,
+            } = self.family_counts();
             s.push_str(&format!(
                 "\n## Perturbed family\n\n**{t} of {n}** (rule set, robot) pairs transfer; falls allowed, {r} of {n} reach the goal.\n\n| robot | parameters | transfer | reached goal |\n|---:|---|---:|---:|\n"
             ));

@@ -2,7 +2,7 @@
 //! not part of the verdict).
 
 use crate::vetting::report::{BoatPrediction, VetStep};
-use gaitlab_boat::boat::BoatParams;
+use gaitlab_boat::BoatParams;
 use gaitlab_core::body::Pose;
 use gaitlab_core::task::TaskParams;
 
@@ -28,7 +28,7 @@ fn prediction_sums(steps: &[VetStep], task: &TaskParams, boat: &BoatParams) -> P
             theta: s.record.theta,
         };
         if s.observation.stable {
-            let m = gaitlab_boat::boat::motion(&prev_cmd, &s.record.command, boat);
+            let m = gaitlab_boat::motion(&prev_cmd, &s.record.command, boat);
             let d = prev.displacement_to(&now);
             let (ev, et) = (m.dv_cm - d.forward_cm, m.dtheta_deg - d.rotation_deg);
             acc.n += 1;
@@ -90,10 +90,8 @@ mod tests {
 
     /// A trial log whose poses are exactly what the boat `truth` does, with a fall.
     fn boat_steps(truth: &BoatParams, task: &TaskParams) -> Vec<VetStep> {
-        let mut b = gaitlab_boat::boat::BoatModel::new(
-            gaitlab_core::robot::RobotSpec::oct1b(),
-            truth.clone(),
-        );
+        let mut b =
+            gaitlab_boat::BoatModel::new(gaitlab_core::robot::RobotSpec::oct1b(), truth.clone());
         b.reset(&task.start_command, task.start_pose()).unwrap();
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         ["22222222", "11113333", "11112222", "22221111", "13133131"]
@@ -148,7 +146,7 @@ mod tests {
         let mut sq_t = 0.0;
         let mut prev = task.start_command;
         for s in steps.iter().filter(|s| s.observation.stable) {
-            let m = gaitlab_boat::boat::motion(&prev, &s.record.command, &truth);
+            let m = gaitlab_boat::motion(&prev, &s.record.command, &truth);
             sq_v += m.dv_cm * m.dv_cm;
             sq_t += m.dtheta_deg * m.dtheta_deg;
             prev = s.record.command;

@@ -11,7 +11,7 @@ use crate::vetting::report::{
     ContactStats, TrialReport, Verdict, VetParameters, VetReport, VetStep, Vetting,
 };
 use crate::vetting::settings::{PhysicsTarget, VetSettings, SCHEMA, VERDICT_RULE};
-use gaitlab_boat::boat::BoatParams;
+use gaitlab_boat::BoatParams;
 use gaitlab_core::action::{Command, N_LEGS};
 use gaitlab_core::body::{Body, Observation, Pose};
 use gaitlab_core::task::TaskParams;

@@ -6,6 +6,7 @@ use crate::files;
 use crate::outputs::OutputError;
 use crate::vetting::report::{VetStep, Vetting};
 use gaitlab_core::action::{Command, N_JOINTS};
+use gaitlab_core::history::path;
 use gaitlab_core::task::TaskParams;
 use gaitlab_plot::{self as plot, Trajectory};
 
@@ -55,19 +56,15 @@ pub fn write_vetting(dir: &Path, v: &Vetting, task: &TaskParams) -> Result<(), O
         .report
         .trials
         .iter()
-        .map(|t| {
-            let start = task.start_pose();
-            let mut points = vec![(start.x, start.y)];
-            points.extend(
+        .map(|t| Trajectory {
+            label: format!("trial {}", t.trial),
+            points: path(
+                task.start_pose(),
                 v.steps
                     .iter()
                     .filter(|s| s.trial == t.trial)
-                    .map(|s| (s.record.x, s.record.y)),
-            );
-            Trajectory {
-                label: format!("trial {}", t.trial),
-                points,
-            }
+                    .map(|s| &s.record),
+            ),
         })
         .collect();
     files::write_plot(
