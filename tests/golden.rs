@@ -96,10 +96,9 @@ fn without_wall_time(csv: &[u8]) -> Vec<u8> {
     out.into_bytes()
 }
 
-#[test]
-fn every_output_matches_the_golden_manifest() {
-    let dir = tempfile::tempdir().unwrap();
-    let d = dir.path();
+/// Run every command the manifest covers in `d`; the hash of every output file and of
+/// the stdout that is part of the output.
+fn outputs_of_every_command(d: &Path) -> BTreeMap<String, String> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     std::fs::copy(root.join("experiments/paper.toml"), d.join("paper.toml")).unwrap();
     for f in ["reality-gap-small.toml", "sweep-small.toml"] {
@@ -226,7 +225,13 @@ fn every_output_matches_the_golden_manifest() {
         0,
     );
     hash_tree(&d.join("out"), &d.join("out"), &mut hashes);
+    hashes
+}
 
+#[test]
+fn every_output_matches_the_golden_manifest() {
+    let dir = tempfile::tempdir().unwrap();
+    let hashes = outputs_of_every_command(dir.path());
     let text: String = hashes
         .iter()
         .map(|(path, h)| format!("{h}  {path}\n"))

@@ -7,11 +7,14 @@ use crate::experiment::family::run_family;
 use crate::experiment::file::{ExperimentError, ExperimentFile};
 use crate::experiment::summary::ExperimentResult;
 use crate::experiment::sweep::{run_sweep, write_sweep};
+use crate::experiment::transfer::Transfer;
 use crate::experiment::transfer::{to_transfers, vet_all};
 use crate::files::{self};
+use crate::learning::RunSummary;
 use crate::learning::{learn, LearningRun};
 use crate::outputs::{self, OutputError};
 use crate::parallel::parallel_map;
+use crate::ruleset::RuleSetFile;
 use crate::vetting::{self, PhysicsTarget, Vetting};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::urdf::{self};
@@ -62,23 +65,7 @@ pub fn run(
         .model()?;
     }
     let runs = learn_all(exp, &robot, progress.on_episode);
-    let written = parallel_map(&runs, &|run: &LearningRun| {
-        let dir = out.join(format!("seed-{}", run.seed));
-        outputs::write_run(&dir, run, &urdf_label, &exp.trajectory_episodes)
-    });
-    let mut summaries = Vec::new();
-    let mut rule_sets = Vec::new();
-    for w in written {
-        let (summary, file) = w?;
-        summaries.push(summary);
-        let text = file.to_json().map_err(|e| {
-            OutputError::from(crate::ruleset::RuleSetError::Encode {
-                path: out.join(format!("seed-{}/rules.json", file.seed)),
-                message: e.to_string(),
-            })
-        })?;
-        rule_sets.push((file, text));
-    }
+    let (summaries, rule_sets) = write_runs(exp, &runs, &urdf_label, out)?;
     let trajs: Vec<Trajectory> = runs
         .iter()
         .map(|run| {
@@ -103,19 +90,7 @@ pub fn run(
             overrides: &exp.set,
             physics: &exp.physics,
         };
-        let vetted = vet_all(exp, &rule_sets, &target, progress.on_command)?;
-        let pairs: Vec<(&Vetting, u64)> = vetted
-            .iter()
-            .zip(rule_sets.iter().map(|(f, _)| f.seed))
-            .collect();
-        let written = parallel_map(&pairs, &|&(v, seed): &(&Vetting, u64)| {
-            let dir = out.join(format!("seed-{seed}")).join("vet");
-            vetting::write_vetting(&dir, v, &exp.task)
-        });
-        for w in written {
-            w?;
-        }
-        transfers = to_transfers(vetted, &rule_sets);
+        transfers = vet_nominal(exp, &rule_sets, &target, out, progress.on_command)?;
         if let Some(sw) = &exp.sweep {
             sweep = run_sweep(exp, sw, &rule_sets, &target, out, progress.on_command)?;
         }
@@ -131,6 +106,75 @@ pub fn run(
         sweep,
         family,
     };
+    write_summary(exp, &result, &trajs, out)?;
+    if let Some(sw) = &exp.sweep {
+        write_sweep(exp, sw, &result.sweep, out)?;
+    }
+    Ok(result)
+}
+
+/// Learned rule sets with the JSON text of each as written (what vetting hashes).
+type RuleSets = Vec<(RuleSetFile, String)>;
+
+/// Write every learning run to `out/seed-N/`; returns the summaries and the rule sets
+/// with their JSON text (what vetting hashes), in seed order.
+fn write_runs(
+    exp: &ExperimentFile,
+    runs: &[LearningRun],
+    urdf_label: &str,
+    out: &Path,
+) -> Result<(Vec<RunSummary>, RuleSets), ExperimentError> {
+    let written = parallel_map(runs, &|run: &LearningRun| {
+        let dir = out.join(format!("seed-{}", run.seed));
+        outputs::write_run(&dir, run, urdf_label, &exp.trajectory_episodes)
+    });
+    let mut summaries = Vec::new();
+    let mut rule_sets = Vec::new();
+    for w in written {
+        let (summary, file) = w?;
+        summaries.push(summary);
+        let text = file.to_json().map_err(|e| {
+            OutputError::from(crate::ruleset::RuleSetError::Encode {
+                path: out.join(format!("seed-{}/rules.json", file.seed)),
+                message: e.to_string(),
+            })
+        })?;
+        rule_sets.push((file, text));
+    }
+    Ok((summaries, rule_sets))
+}
+
+/// Vet every rule set on the nominal robot and write each vetting to `out/seed-N/vet/`.
+fn vet_nominal(
+    exp: &ExperimentFile,
+    rule_sets: &[(RuleSetFile, String)],
+    target: &PhysicsTarget,
+    out: &Path,
+    on_command: &(dyn Fn() + Sync),
+) -> Result<Vec<Transfer>, ExperimentError> {
+    let vetted = vet_all(exp, rule_sets, target, on_command)?;
+    let pairs: Vec<(&Vetting, u64)> = vetted
+        .iter()
+        .zip(rule_sets.iter().map(|(f, _)| f.seed))
+        .collect();
+    let written = parallel_map(&pairs, &|&(v, seed): &(&Vetting, u64)| {
+        let dir = out.join(format!("seed-{seed}")).join("vet");
+        vetting::write_vetting(&dir, v, &exp.task)
+    });
+    for w in written {
+        w?;
+    }
+    Ok(to_transfers(vetted, rule_sets))
+}
+
+/// Write `summary.csv`, `summary.md` and `trajectories.svg` (the last episode of each
+/// seed).
+fn write_summary(
+    exp: &ExperimentFile,
+    result: &ExperimentResult,
+    trajs: &[Trajectory],
+    out: &Path,
+) -> Result<(), ExperimentError> {
     outputs::write_csv(&out.join("summary.csv"), &result.rows())?;
     files::write_atomic(&out.join("summary.md"), result.markdown().as_bytes())?;
     let t = &exp.task;
@@ -138,14 +182,11 @@ pub fn run(
         &out.join("trajectories.svg"),
         plot::trajectories(
             &format!("{}: last episode of each seed", exp.name),
-            &trajs,
+            trajs,
             (t.light_x, t.light_y),
             t.goal_radius,
         ),
     )
     .map_err(OutputError::from)?;
-    if let Some(sw) = &exp.sweep {
-        write_sweep(exp, sw, &result.sweep, out)?;
-    }
-    Ok(result)
+    Ok(())
 }

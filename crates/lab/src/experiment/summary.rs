@@ -152,6 +152,17 @@ impl ExperimentResult {
 
     /// The summary as a Markdown table with a headline.
     pub fn markdown(&self) -> String {
+        let mut s = self.seed_table();
+        s.push_str(&self.totals());
+        if !self.family.is_empty() {
+            s.push_str(&self.family_section());
+        }
+        s.push_str(&self.sweep_section());
+        s
+    }
+
+    /// The title and one row per seed: boat columns, then physics and family ones.
+    fn seed_table(&self) -> String {
         let vetted = !self.transfers.is_empty();
         let mut s = format!(
             "# {}: {} runs × {} episodes on the boat model{}\n\n",
@@ -217,6 +228,14 @@ impl ExperimentResult {
             }
             s.push('\n');
         }
+        s
+    }
+
+    /// How many runs learned and how many rule sets transfer.
+    fn totals(&self) -> String {
+        let vetted = !self.transfers.is_empty();
+        let w = self.runs.first().map_or(0, |r| r.late_window);
+        let mut s = String::new();
         s.push_str(&format!(
             "\n**{} of {} runs** reach the goal in every one of the last {w} episodes on the boat.\n",
             self.learned(),
@@ -237,29 +256,39 @@ impl ExperimentResult {
                 self.transfers.len()
             ));
         }
-        if fam {
-            let FamilyCounts {
-                transferred: t,
-                reached_goal: r,
-                pairs: n,
-            } = self.family_counts();
+        s
+    }
+
+    /// The perturbed family's counts and one row per robot.
+    fn family_section(&self) -> String {
+        let mut s = String::new();
+        let FamilyCounts {
+            transferred: t,
+            reached_goal: r,
+            pairs: n,
+        } = self.family_counts();
+        s.push_str(&format!(
+            "\n## Perturbed family\n\n**{t} of {n}** (rule set, robot) pairs transfer; falls allowed, {r} of {n} reach the goal.\n\n| robot | parameters | transfer | reached goal |\n|---:|---|---:|---:|\n"
+        ));
+        for f in &self.family {
+            let k = f.transfers.len();
             s.push_str(&format!(
-                "\n## Perturbed family\n\n**{t} of {n}** (rule set, robot) pairs transfer; falls allowed, {r} of {n} reach the goal.\n\n| robot | parameters | transfer | reached goal |\n|---:|---|---:|---:|\n"
+                "| {} | {} | {} of {k} | {} of {k} |\n",
+                f.robot,
+                overrides_label(&f.overrides),
+                f.transfers.iter().filter(|t| t.transferred()).count(),
+                f.transfers
+                    .iter()
+                    .filter(|t| t.first().is_some_and(|x| x.reached_goal))
+                    .count(),
             ));
-            for f in &self.family {
-                let k = f.transfers.len();
-                s.push_str(&format!(
-                    "| {} | {} | {} of {k} | {} of {k} |\n",
-                    f.robot,
-                    overrides_label(&f.overrides),
-                    f.transfers.iter().filter(|t| t.transferred()).count(),
-                    f.transfers
-                        .iter()
-                        .filter(|t| t.first().is_some_and(|x| x.reached_goal))
-                        .count(),
-                ));
-            }
         }
+        s
+    }
+
+    /// The sweep's table (empty without a sweep).
+    fn sweep_section(&self) -> String {
+        let mut s = String::new();
         if let Some(first) = self.sweep.first() {
             s.push_str(&format!(
                 "\n## Sweep of {}\n\n| {} | transfer | reached goal | mean falls | median steps to goal |\n|---:|---:|---:|---:|---:|\n",
