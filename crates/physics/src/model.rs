@@ -575,102 +575,134 @@ impl Layout {
         params: &PhysicsParams,
         label: &str,
     ) -> Result<Self, PhysicsError> {
-        let missing = |kind: &'static str, name: &str| PhysicsError::Missing {
-            file: label.to_string(),
-            kind,
-            name: name.to_string(),
-        };
-        let link_index = |template: &UrdfRobot, name: &str| {
-            template
-                .links
-                .iter()
-                .position(|l| urdf.links[l.urdf_link_index].name == name)
-                .ok_or_else(|| missing("link", name))
-        };
-        let body_link = link_index(template, &robot.body_link)?;
-
-        let mut feet = [(0, 0); N_LEGS];
-        for (slot, leg) in feet.iter_mut().zip(&robot.legs) {
-            // After lumping, the foot sphere is a collider of the alpha joint's child link,
-            // at the foot centre of the spec (which lumps the same way).
-            let leg_link = urdf
-                .joints
-                .iter()
-                .find(|j| j.name == leg.alpha.name)
-                .map(|j| j.child.link.clone())
-                .ok_or_else(|| missing("joint", &leg.alpha.name))?;
-            let li = link_index(template, &leg_link)?;
-            let centre = Vector::new(
-                leg.foot_centre.x as Real,
-                leg.foot_centre.y as Real,
-                leg.foot_centre.z as Real,
-            );
-            let ci = template.links[li]
-                .colliders
-                .iter()
-                .position(|c| {
-                    let co = &c.collider;
-                    // Not yet attached to a body: its position is the one in the link frame.
-                    let at = co
-                        .position_wrt_parent()
-                        .unwrap_or(co.position())
-                        .translation;
-                    co.shape()
-                        .as_ball()
-                        .is_some_and(|b| (f64::from(b.radius) - leg.foot_radius).abs() < FOOT_MATCH)
-                        && f64::from((at - centre).length()) < FOOT_MATCH
-                })
-                .ok_or_else(|| PhysicsError::NoFootSphere {
-                    file: label.to_string(),
-                    link: leg_link.clone(),
-                })?;
-            *slot = (li, ci);
-        }
-
-        let mut joints = [JointInfo {
-            urdf_joint: 0,
-            urdf_joint_index: 0,
-            velocity: 0.0,
-        }; N_JOINTS];
-        let specs = robot.legs.iter().flat_map(|l| [&l.beta, &l.alpha]);
-        for (info, spec) in joints.iter_mut().zip(specs) {
-            let urdf_joint = template
-                .joints
-                .iter()
-                .position(|j| urdf.joints[j.urdf_joint_index].name == spec.name)
-                .ok_or_else(|| missing("joint", &spec.name))?;
-            let joint = &mut template.joints[urdf_joint].joint;
-            if joint.locked_axes != JointAxesMask::LOCKED_REVOLUTE_AXES {
-                return Err(PhysicsError::NotRevolute {
-                    file: label.to_string(),
-                    joint: spec.name.clone(),
-                });
-            }
-            // The loader ignores limit.effort and limit.velocity: the effort caps the motor
-            // force here, the velocity limit paces the target ramp in `run`. ForceBased:
-            // stiffness and damping are absolute gains (N·m/rad, N·m·s/rad) whatever the
-            // link inertia, like a servo's position loop.
-            joint
-                .set_motor_model(JointAxis::AngX, MotorModel::ForceBased)
-                .set_motor_position(
-                    JointAxis::AngX,
-                    0.0,
-                    params.motor_stiffness as Real,
-                    params.motor_damping as Real,
-                )
-                .set_motor_max_force(JointAxis::AngX, spec.effort as Real);
-            *info = JointInfo {
-                urdf_joint,
-                urdf_joint_index: template.joints[urdf_joint].urdf_joint_index,
-                velocity: spec.velocity as Real,
-            };
-        }
+        let body_link = link_index(urdf, template, &robot.body_link, label)?;
+        let feet = find_feet(robot, urdf, template, label)?;
+        let joints = find_joints(robot, urdf, template, params, label)?;
         Ok(Layout {
             joints,
             body_link,
             feet,
         })
     }
+}
+
+/// A link or joint of the spec that the loaded robot lacks.
+fn missing(label: &str, kind: &'static str, name: &str) -> PhysicsError {
+    PhysicsError::Missing {
+        file: label.to_string(),
+        kind,
+        name: name.to_string(),
+    }
+}
+
+/// Index in the template of the link named `name` in the URDF.
+fn link_index(
+    urdf: &urdf_rs::Robot,
+    template: &UrdfRobot,
+    name: &str,
+    label: &str,
+) -> Result<usize, PhysicsError> {
+    template
+        .links
+        .iter()
+        .position(|l| urdf.links[l.urdf_link_index].name == name)
+        .ok_or_else(|| missing(label, "link", name))
+}
+
+/// (link, collider index within the link) of each leg's foot sphere, leg order.
+fn find_feet(
+    robot: &RobotSpec,
+    urdf: &urdf_rs::Robot,
+    template: &UrdfRobot,
+    label: &str,
+) -> Result<[(usize, usize); N_LEGS], PhysicsError> {
+    let mut feet = [(0, 0); N_LEGS];
+    for (slot, leg) in feet.iter_mut().zip(&robot.legs) {
+        // After lumping, the foot sphere is a collider of the alpha joint's child link,
+        // at the foot centre of the spec (which lumps the same way).
+        let leg_link = urdf
+            .joints
+            .iter()
+            .find(|j| j.name == leg.alpha.name)
+            .map(|j| j.child.link.clone())
+            .ok_or_else(|| missing(label, "joint", &leg.alpha.name))?;
+        let li = link_index(urdf, template, &leg_link, label)?;
+        let centre = Vector::new(
+            leg.foot_centre.x as Real,
+            leg.foot_centre.y as Real,
+            leg.foot_centre.z as Real,
+        );
+        let ci = template.links[li]
+            .colliders
+            .iter()
+            .position(|c| {
+                let co = &c.collider;
+                // Not yet attached to a body: its position is the one in the link frame.
+                let at = co
+                    .position_wrt_parent()
+                    .unwrap_or(co.position())
+                    .translation;
+                co.shape()
+                    .as_ball()
+                    .is_some_and(|b| (f64::from(b.radius) - leg.foot_radius).abs() < FOOT_MATCH)
+                    && f64::from((at - centre).length()) < FOOT_MATCH
+            })
+            .ok_or_else(|| PhysicsError::NoFootSphere {
+                file: label.to_string(),
+                link: leg_link.clone(),
+            })?;
+        *slot = (li, ci);
+    }
+    Ok(feet)
+}
+
+/// Each actuated joint of the spec in the template, sensor order, its motor configured.
+fn find_joints(
+    robot: &RobotSpec,
+    urdf: &urdf_rs::Robot,
+    template: &mut UrdfRobot,
+    params: &PhysicsParams,
+    label: &str,
+) -> Result<[JointInfo; N_JOINTS], PhysicsError> {
+    let mut joints = [JointInfo {
+        urdf_joint: 0,
+        urdf_joint_index: 0,
+        velocity: 0.0,
+    }; N_JOINTS];
+    let specs = robot.legs.iter().flat_map(|l| [&l.beta, &l.alpha]);
+    for (info, spec) in joints.iter_mut().zip(specs) {
+        let urdf_joint = template
+            .joints
+            .iter()
+            .position(|j| urdf.joints[j.urdf_joint_index].name == spec.name)
+            .ok_or_else(|| missing(label, "joint", &spec.name))?;
+        let joint = &mut template.joints[urdf_joint].joint;
+        if joint.locked_axes != JointAxesMask::LOCKED_REVOLUTE_AXES {
+            return Err(PhysicsError::NotRevolute {
+                file: label.to_string(),
+                joint: spec.name.clone(),
+            });
+        }
+        // The loader ignores limit.effort and limit.velocity: the effort caps the motor
+        // force here, the velocity limit paces the target ramp in `run`. ForceBased:
+        // stiffness and damping are absolute gains (N·m/rad, N·m·s/rad) whatever the
+        // link inertia, like a servo's position loop.
+        joint
+            .set_motor_model(JointAxis::AngX, MotorModel::ForceBased)
+            .set_motor_position(
+                JointAxis::AngX,
+                0.0,
+                params.motor_stiffness as Real,
+                params.motor_damping as Real,
+            )
+            .set_motor_max_force(JointAxis::AngX, spec.effort as Real);
+        *info = JointInfo {
+            urdf_joint,
+            urdf_joint_index: template.joints[urdf_joint].urdf_joint_index,
+            velocity: spec.velocity as Real,
+        };
+    }
+    Ok(joints)
 }
 
 /// How closely (m) a collider must match the spec's foot sphere (radius and centre); the

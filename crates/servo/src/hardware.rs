@@ -364,6 +364,12 @@ impl HardwareMap {
     /// Check the settings and every joint against `robot` (see the field docs for the
     /// ranges); `path` names the map in errors.
     pub fn validate(&self, path: &Path, robot: &RobotSpec) -> Result<(), HardwareError> {
+        self.validate_settings(path)?;
+        self.validate_joints(path, robot)
+    }
+
+    /// The bus and timing settings, each within its range.
+    fn validate_settings(&self, path: &Path) -> Result<(), HardwareError> {
         let setting = |field, message: String| HardwareError::Setting {
             path: path.to_path_buf(),
             field,
@@ -414,7 +420,12 @@ impl HardwareMap {
                 ),
             ));
         }
+        Ok(())
+    }
 
+    /// Every joint of `robot` mapped exactly once, to a distinct servo ID, and each entry
+    /// valid for its URDF joint.
+    fn validate_joints(&self, path: &Path, robot: &RobotSpec) -> Result<(), HardwareError> {
         let urdf: HashMap<&str, &RevoluteJoint> = robot
             .legs
             .iter()
@@ -553,6 +564,21 @@ impl JointMap {
 
     /// Check this entry against its URDF joint.
     fn validate(&self, path: &Path, urdf: &RevoluteJoint) -> Result<(), HardwareError> {
+        self.validate_id(path)?;
+        self.validate_range(path)?;
+        self.validate_reach(path, urdf)?;
+        if !(1..=MAX_CURRENT_LIMIT_MA).contains(&self.current_limit_ma) {
+            return Err(HardwareError::CurrentLimit {
+                path: path.to_path_buf(),
+                joint: self.name.clone(),
+                value: self.current_limit_ma,
+            });
+        }
+        Ok(())
+    }
+
+    /// The servo ID: neither 0 (unset), the broadcast ID nor a reserved byte.
+    fn validate_id(&self, path: &Path) -> Result<(), HardwareError> {
         let joint = || self.name.clone();
         match self.id {
             0 => {
@@ -585,6 +611,13 @@ impl JointMap {
             }
             _ => {}
         }
+        Ok(())
+    }
+
+    /// The zero offset within the servo's positions, and `min_deg..max_deg` a finite,
+    /// non-empty range.
+    fn validate_range(&self, path: &Path) -> Result<(), HardwareError> {
+        let joint = || self.name.clone();
         if self.zero_offset_ticks > MAX_TICK {
             return Err(HardwareError::OutsideTicks {
                 path: path.to_path_buf(),
@@ -611,6 +644,13 @@ impl JointMap {
                 max_deg: self.max_deg,
             });
         }
+        Ok(())
+    }
+
+    /// The range within the URDF joint's limits and within the servo's positions, with at
+    /// least one whole tick in it.
+    fn validate_reach(&self, path: &Path, urdf: &RevoluteJoint) -> Result<(), HardwareError> {
+        let joint = || self.name.clone();
         let (lower_deg, upper_deg) = (urdf.lower.to_degrees(), urdf.upper.to_degrees());
         for (field, value_deg) in [("min_deg", self.min_deg), ("max_deg", self.max_deg)] {
             if value_deg < lower_deg - LIMIT_SLACK_DEG || value_deg > upper_deg + LIMIT_SLACK_DEG {
@@ -642,13 +682,6 @@ impl JointMap {
                 joint: joint(),
                 min_deg: self.min_deg,
                 max_deg: self.max_deg,
-            });
-        }
-        if !(1..=MAX_CURRENT_LIMIT_MA).contains(&self.current_limit_ma) {
-            return Err(HardwareError::CurrentLimit {
-                path: path.to_path_buf(),
-                joint: joint(),
-                value: self.current_limit_ma,
             });
         }
         Ok(())
