@@ -105,10 +105,18 @@ fn outputs_of_every_command(d: &Path) -> BTreeMap<String, String> {
         std::fs::copy(root.join("tests/golden").join(f), d.join(f)).unwrap();
     }
     let mut hashes = BTreeMap::new();
+    experiments_and_calibration(d, &mut hashes);
+    rule_set_commands(d, &mut hashes);
+    hash_tree(&d.join("out"), &d.join("out"), &mut hashes);
+    hashes
+}
+
+/// The experiments (paper, reality-gap arms, a sweep with a family), calibrate and both
+/// stability commands.
+fn experiments_and_calibration(d: &Path, hashes: &mut BTreeMap<String, String>) {
     let mut stdout = |name: &str, bytes: Vec<u8>| {
         hashes.insert(format!("stdout/{name}"), sha256_hex(&bytes));
     };
-
     run(
         d,
         &["experiment", "paper.toml", "--out", "out/paper", "--quiet"],
@@ -160,6 +168,13 @@ fn outputs_of_every_command(d: &Path) -> BTreeMap<String, String> {
         0,
     );
     stdout("stability.txt", run(d, &["stability"], 0));
+}
+
+/// What is done with one rule set: vet (a pass and a fail), deploy --dry-run, boat, trial.
+fn rule_set_commands(d: &Path, hashes: &mut BTreeMap<String, String>) {
+    let mut stdout = |name: &str, bytes: Vec<u8>| {
+        hashes.insert(format!("stdout/{name}"), sha256_hex(&bytes));
+    };
     // The rule set that transfers passes (exit 0); one that falls fails (exit 2).
     run(
         d,
@@ -224,8 +239,6 @@ fn outputs_of_every_command(d: &Path) -> BTreeMap<String, String> {
         ],
         0,
     );
-    hash_tree(&d.join("out"), &d.join("out"), &mut hashes);
-    hashes
 }
 
 #[test]

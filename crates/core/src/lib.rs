@@ -12,3 +12,11 @@ pub mod stability;
 pub mod stats;
 pub mod task;
 pub mod urdf;
+
+// The types every other crate names; the modules stay public for the rest.
+pub use action::{Command, Leg, LegAction, N_JOINTS, N_LEGS};
+pub use body::{Body, Observation, Pose};
+pub use interruptible::{Interrupted, Interruptible};
+pub use robot::RobotSpec;
+pub use task::TaskParams;
+pub use urdf::UrdfError;

@@ -18,3 +18,10 @@ pub mod provenance;
 pub mod ruleset;
 pub mod trial;
 pub mod vetting;
+
+// The entry points a command calls; the modules stay public for the rest.
+pub use calibration::{BoatParamsFile, Calibration};
+pub use experiment::{ExperimentFile, ExperimentResult};
+pub use learning::{learn, LearningRun};
+pub use ruleset::RuleSetFile;
+pub use vetting::{vet, vet_with_boat, PhysicsTarget, VetReport, VetSettings, Vetting};

@@ -4,3 +4,6 @@
 pub mod classifier;
 pub mod episode;
 pub mod sampling;
+
+pub use classifier::{ClassifierParams, ClassifierSystem};
+pub use episode::{run_episode, Mode};

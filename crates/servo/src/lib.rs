@@ -7,3 +7,9 @@ pub mod link;
 pub mod serial_robot;
 pub mod virtual_robot;
 pub mod virtual_servos;
+
+pub use hardware::HardwareMap;
+pub use link::{DryRunLink, Link, LoopbackLink, SerialLink};
+pub use serial_robot::SerialRobot;
+pub use virtual_robot::{Faults, Pty};
+pub use virtual_servos::VirtualServos;
