@@ -11,7 +11,6 @@ pub mod params;
 
 pub use model::{
     advance, motion, side_force, transition_supports, BoatModel, BoatMotion, BoatStep, SideCounts,
-    NOISE_STREAM,
 };
 pub use noise::BoatNoise;
 pub use params::{BoatParams, Support, TurnConvention};

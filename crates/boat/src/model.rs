@@ -124,7 +124,7 @@ pub struct BoatModel {
 }
 
 /// The ChaCha8 stream of the boat's noise (learning uses stream 0 of the run's seed).
-pub const NOISE_STREAM: u64 = 1;
+pub(crate) const NOISE_STREAM: u64 = 1;
 
 impl BoatModel {
     /// A boat whose noise stream (if noise is on) is seeded by `noise.seed` or else 0.

@@ -29,7 +29,7 @@ pub const DEGREES_PER_TICK: f64 = 360.0 / 4096.0;
 /// its e-Manual). The unit is model-dependent: check the e-Manual of other models.
 pub const MILLIAMPS_PER_CURRENT_UNIT: f64 = 2.69;
 /// rev/min per velocity unit (all X-series).
-pub const RPM_PER_VELOCITY_UNIT: f64 = 0.229;
+pub(crate) const RPM_PER_VELOCITY_UNIT: f64 = 0.229;
 
 // Joint angles to ticks (zero offset, direction, limits) belong to the hardware map:
 // `hardware::JointMap::to_ticks` / `from_ticks`.

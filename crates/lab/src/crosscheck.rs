@@ -28,7 +28,7 @@ use gaitlab_physics::overrides::{OverrideError, Overrides};
 use gaitlab_physics::{PhysicsError, PhysicsModel, PhysicsParams};
 
 /// How many example commands each tally keeps (enough for the docs).
-pub const MAX_EXAMPLES: usize = 20;
+pub(crate) const MAX_EXAMPLES: usize = 20;
 
 /// `n` distinct commands drawn uniformly without replacement from the 65 536, in the
 /// order drawn, from `ChaCha8Rng::seed_from_u64(seed)`. The same `(n, seed)` always gives

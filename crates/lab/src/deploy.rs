@@ -105,7 +105,7 @@ pub struct LogRow {
 }
 
 /// The run log rows of the cycles.
-pub fn log_rows(cycles: &[Cycle]) -> Vec<LogRow> {
+pub(crate) fn log_rows(cycles: &[Cycle]) -> Vec<LogRow> {
     let join = |v: &[f64; N_JOINTS]| {
         v.iter()
             .map(|x| format!("{x:.3}"))
@@ -145,7 +145,7 @@ pub struct DeployRecord {
 }
 
 /// The rule set's own parameters for a frozen run of `commands` commands.
-pub fn frozen_task(rules: &RuleSetFile, commands: usize) -> gaitlab_core::task::TaskParams {
+pub(crate) fn frozen_task(rules: &RuleSetFile, commands: usize) -> gaitlab_core::task::TaskParams {
     gaitlab_core::task::TaskParams {
         max_steps: commands,
         ..rules.params.task.clone()
@@ -240,7 +240,7 @@ pub enum DeployError {
 }
 
 /// The loud warning of a deployment without a vetting report.
-pub fn unvetted_warning(rules: &Path) -> String {
+pub(crate) fn unvetted_warning(rules: &Path) -> String {
     format!(
         "WARNING: --force-unvetted: deploying {} WITHOUT a passing vetting report. The robot may fall or fight its own legs. This is recorded in deploy.json.",
         rules.display()

@@ -32,7 +32,7 @@ pub enum GaitFileError {
 /// Parse a command file: (line number, command) for each non-blank, non-comment line.
 /// A file without any command is an error: its first command is the starting
 /// configuration.
-pub fn read_commands(path: &Path) -> Result<Vec<(usize, Command)>, GaitFileError> {
+pub(crate) fn read_commands(path: &Path) -> Result<Vec<(usize, Command)>, GaitFileError> {
     let text = files::read_to_string(path)?;
     let mut out = Vec::new();
     for (i, line) in text.lines().enumerate() {

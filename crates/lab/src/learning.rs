@@ -106,7 +106,7 @@ pub struct RunSummary {
 }
 
 /// Tolerance band for "steps stabilized": within this factor of the late median.
-pub const STABLE_FACTOR: f64 = 1.5;
+pub(crate) const STABLE_FACTOR: f64 = 1.5;
 
 /// Summarize a history.
 pub fn summarize(seed: u64, history: &[EpisodeRecord], final_rules: usize) -> RunSummary {

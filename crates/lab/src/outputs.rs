@@ -34,7 +34,7 @@ pub fn write_csv<T: serde::Serialize>(path: &Path, rows: &[T]) -> Result<(), Out
 }
 
 /// Episodes whose trajectories Fig 10 shows: the first, the middle and the last.
-pub fn default_trajectory_episodes(episodes: usize) -> Vec<usize> {
+pub(crate) fn default_trajectory_episodes(episodes: usize) -> Vec<usize> {
     let mut v = vec![1, episodes.div_ceil(2), episodes];
     v.retain(|&e| e >= 1);
     v.dedup();

@@ -9,7 +9,7 @@
 
 /// Log-weights this far below the largest are left out: e^−50 ≈ 2e−22, far below the
 /// 2.2e−16 resolution of the sum even over 10⁴ rules.
-pub const CUTOFF: f64 = 50.0;
+pub(crate) const CUTOFF: f64 = 50.0;
 
 /// Rules per block of the two-level cumulative sum.
 const BLOCK: usize = 16;
@@ -23,7 +23,7 @@ const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
 
 /// e^d for d ≤ 0; 0 for d < −[`CUTOFF`] (and for NaN or −∞).
 #[inline(always)]
-pub fn exp_rel(d: f64) -> f64 {
+pub(crate) fn exp_rel(d: f64) -> f64 {
     let keep = d >= -CUTOFF; // false for NaN
     let d = if keep { d } else { 0.0 };
     // d = k ln2 + r, |r| ≤ ln2/2. Adding ROUND_MAGIC puts k in the low mantissa bits, so

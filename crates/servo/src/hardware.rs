@@ -49,33 +49,33 @@ pub const EMBEDDED_HARDWARE_LABEL: &str = "models/oct1b.hardware.toml (embedded)
 /// Degrees per tick: 360/4096 = 0.087890625 (the e-Manual's "0.088°").
 pub const DEG_PER_TICK: f64 = x_series::DEGREES_PER_TICK;
 /// Highest servo position in position-control mode.
-pub const MAX_TICK: u32 = x_series::MAX_POSITION_TICKS;
+pub(crate) const MAX_TICK: u32 = x_series::MAX_POSITION_TICKS;
 /// The servo's centre position, the default zero offset.
-pub const CENTRE_TICK: u32 = x_series::CENTRE_TICKS;
+pub(crate) const CENTRE_TICK: u32 = x_series::CENTRE_TICKS;
 /// Highest ID a servo may have: 253 (0xFD) is reserved, 254 (0xFE) is the broadcast ID,
 /// 255 (0xFF) a header byte.
-pub const MAX_SERVO_ID: u8 = 252;
+pub(crate) const MAX_SERVO_ID: u8 = 252;
 /// The Protocol 2.0 broadcast ID.
 pub const BROADCAST_ID: u8 = dynamixel_p2::BROADCAST_ID;
 /// Baud rates an X-series servo can be set to (control table item Baud Rate, address 8).
-pub const SUPPORTED_BAUD_RATES: [u32; 8] = [
+pub(crate) const SUPPORTED_BAUD_RATES: [u32; 8] = [
     9_600, 57_600, 115_200, 1_000_000, 2_000_000, 3_000_000, 4_000_000, 4_500_000,
 ];
 /// Most retries per transaction accepted; more than this hides a broken bus.
-pub const MAX_RETRIES: u32 = 10;
+pub(crate) const MAX_RETRIES: u32 = 10;
 /// Longest read timeout accepted (ms).
-pub const MAX_READ_TIMEOUT_MS: u64 = 1_000;
+pub(crate) const MAX_READ_TIMEOUT_MS: u64 = 1_000;
 /// Longest move timeout accepted (ms).
-pub const MAX_MOVE_TIMEOUT_MS: u64 = 60_000;
+pub(crate) const MAX_MOVE_TIMEOUT_MS: u64 = 60_000;
 /// Widest position tolerance accepted (°).
-pub const MAX_POSITION_TOLERANCE_DEG: f64 = 10.0;
+pub(crate) const MAX_POSITION_TOLERANCE_DEG: f64 = 10.0;
 /// Highest current limit accepted (mA): above the largest X-series servo's Current Limit
 /// range (about 5.5 A), so a larger value is a typo, not a servo.
-pub const MAX_CURRENT_LIMIT_MA: u32 = 6_000;
+pub(crate) const MAX_CURRENT_LIMIT_MA: u32 = 6_000;
 /// Slack (°) when comparing limits with the URDF's (radians converted to degrees do not
 /// round-trip exactly: −0.3490658503988659 rad is −20.000000000000004°) and targets with
 /// the limits.
-pub const LIMIT_SLACK_DEG: f64 = 1e-6;
+pub(crate) const LIMIT_SLACK_DEG: f64 = 1e-6;
 
 /// The serial bus and every servo on it. Fields without a default are required.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -21,13 +21,13 @@ use gaitlab_core::body::{Body, Pose};
 use gaitlab_core::robot::RobotSpec;
 
 /// Bytes of control table simulated: up to and including Present Position (132..136).
-pub const TABLE_LEN: usize = 147;
+pub(crate) const TABLE_LEN: usize = 147;
 /// Model number a Ping reports: the XM430-W210's (1030), whose current unit gaitlab uses.
 pub const MODEL_NUMBER: u16 = 1030;
 /// Firmware version a Ping reports.
-pub const FIRMWARE_VERSION: u8 = 52;
+pub(crate) const FIRMWARE_VERSION: u8 = 52;
 /// Present Current of a servo holding its position, mA (a plausible no-load figure).
-pub const HOLDING_CURRENT_MA: f64 = 60.0;
+pub(crate) const HOLDING_CURRENT_MA: f64 = 60.0;
 
 /// One simulated servo.
 #[derive(Clone, Debug)]

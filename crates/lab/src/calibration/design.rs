@@ -72,7 +72,7 @@ impl DesignSettings {
 }
 
 /// The paper's Examples 1–4 (§4), as commands.
-pub const PAPER_EXAMPLES: [(&str, &str, &str); 4] = [
+pub(crate) const PAPER_EXAMPLES: [(&str, &str, &str); 4] = [
     ("Example 1", "11111111", "22222222"),
     ("Example 2", "11112222", "22221111"),
     ("Example 3", "11111111", "11112222"),

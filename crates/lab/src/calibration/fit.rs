@@ -65,7 +65,7 @@ pub struct Fit {
 }
 
 /// Smallest and largest ratio p/q searched.
-pub const RATIO_RANGE: (f64, f64) = (0.05, 20.0);
+pub(crate) const RATIO_RANGE: (f64, f64) = (0.05, 20.0);
 
 /// For the ratio `r` (p = r q): the closed-form compliances and the objective.
 fn fit_at(samples: &[Sample], r: f64, q: f64, turn: TurnConvention) -> Fit {

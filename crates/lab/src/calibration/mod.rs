@@ -23,8 +23,8 @@ pub mod measure;
 pub mod params_file;
 pub mod residuals;
 
-pub use design::{design, side_threshold, DesignSettings, Transition, PAPER_EXAMPLES};
-pub use fit::{bootstrap, fit, Fit, Sample, Spread, Uncertainty, RATIO_RANGE};
+pub use design::{design, side_threshold, DesignSettings, Transition};
+pub use fit::{bootstrap, fit, Fit, Sample, Spread, Uncertainty};
 pub use measure::{measure, Measurement};
 pub use params_file::{load_params, BoatParamsError, BoatParamsFile, CalibrationRecord};
 pub use residuals::{calibrate, Calibration, GroupResiduals, Residuals, TransitionRow};
