@@ -17,8 +17,9 @@ use serde::Serialize;
 
 use crate::files::{self, FileError, PlotWriteError};
 use crate::inputs::{self, InputError};
-use crate::outputs::{write_csv, OutputError};
+use crate::outputs::{write_csv, write_json, OutputError};
 use crate::parallel::parallel_map;
+use crate::vetting::PhysicsTarget;
 use gaitlab_core::action::{Command, N_COMMANDS, N_LEGS};
 use gaitlab_core::body::{Body, Pose};
 use gaitlab_core::robot::RobotSpec;
@@ -611,8 +612,6 @@ pub enum CrossCheckError {
     #[error(transparent)]
     Physics(#[from] PhysicsError),
     #[error(transparent)]
-    Json(#[from] serde_json::Error),
-    #[error(transparent)]
     File(#[from] FileError),
     #[error(transparent)]
     Output(#[from] OutputError),
@@ -638,10 +637,15 @@ pub fn run_and_write(
     let overrides = Overrides::parse(r.set)?;
     let (xml, label) = gaitlab_core::oct1b::urdf_text_or_embedded(r.urdf)?;
     let physics = inputs::load_physics(r.physics_params)?;
+    let target = PhysicsTarget {
+        urdf_xml: &xml,
+        urdf_label: &label,
+        overrides: &overrides,
+        physics: &physics,
+    };
     // Both judges see the same (overridden) robot.
-    let (robot, _) = PhysicsModel::with_overrides(&xml, &label, &overrides, physics.clone())?;
-    let make =
-        || PhysicsModel::with_overrides(&xml, &label, &overrides, physics.clone()).map(|m| m.1);
+    let (robot, _) = target.robot_and_model()?;
+    let make = || target.model();
     let commands = sample_commands(r.samples, r.seed);
     let options = CrossCheckOptions {
         min_margin: r.min_margin,
@@ -682,9 +686,7 @@ fn write_report(
     rows: &[CrossCheckRow],
     seed: u64,
 ) -> Result<(), CrossCheckError> {
-    let mut json = serde_json::to_string_pretty(report)?;
-    json.push('\n');
-    files::write_atomic(&dir.join("crosscheck.json"), json.as_bytes())?;
+    write_json(&dir.join("crosscheck.json"), report)?;
     write_csv(&dir.join("crosscheck.csv"), rows)?;
     // A robot lying on its lifted legs has a support polygon of other feet and a
     // margin that says nothing about the commanded stance: compare upright robots only.

@@ -15,7 +15,7 @@ use serde::Serialize;
 
 use crate::files::{self, FileError, PlotWriteError};
 use crate::inputs::{self, InputError};
-use crate::outputs::{write_csv, OutputError};
+use crate::outputs::{write_csv, write_json, OutputError};
 use crate::provenance::sha256_hex;
 use crate::ruleset::RuleSetFile;
 use crate::vetting::VetReport;
@@ -227,8 +227,6 @@ pub enum DeployError {
     Output(#[from] OutputError),
     #[error(transparent)]
     Plot(#[from] PlotWriteError),
-    #[error(transparent)]
-    Json(#[from] serde_json::Error),
     /// The robot stopped before the last command (a fault, or Ctrl-C); the log was
     /// written.
     #[error("the robot stopped after {cycles} commands: {why}. Log in {}", .dir.display())]
@@ -387,8 +385,6 @@ fn write_deployment(
             &angles,
         ),
     )?;
-    let mut json = serde_json::to_string_pretty(record)?;
-    json.push('\n');
-    files::write_atomic(&dir.join("deploy.json"), json.as_bytes())?;
+    write_json(&dir.join("deploy.json"), record)?;
     Ok(())
 }

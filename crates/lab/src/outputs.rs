@@ -21,6 +21,11 @@ pub enum OutputError {
     Plot(#[from] PlotWriteError),
     #[error("cannot encode {path} as CSV: {source}")]
     Csv { path: PathBuf, source: csv::Error },
+    #[error("cannot encode {path} as JSON: {source}")]
+    Json {
+        path: PathBuf,
+        source: serde_json::Error,
+    },
 }
 
 /// Write rows as CSV atomically.
@@ -30,6 +35,18 @@ pub fn write_csv<T: serde::Serialize>(path: &Path, rows: &[T]) -> Result<(), Out
         source,
     })?;
     files::write_atomic(path, &bytes)?;
+    Ok(())
+}
+
+/// Write `value` as pretty JSON with a final newline, atomically (the reports that are
+/// not the lab's own schema-versioned documents: crosscheck.json, deploy.json).
+pub fn write_json<T: serde::Serialize + ?Sized>(path: &Path, value: &T) -> Result<(), OutputError> {
+    let mut json = serde_json::to_string_pretty(value).map_err(|source| OutputError::Json {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    json.push('\n');
+    files::write_atomic(path, json.as_bytes())?;
     Ok(())
 }
 
