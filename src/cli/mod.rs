@@ -18,6 +18,7 @@ macro_rules! say {
 mod boat;
 mod calibrate;
 mod common;
+mod converge;
 mod deploy;
 mod experiment;
 mod learn;
@@ -48,6 +49,7 @@ enum Cmd {
     Deploy(deploy::DeployArgs),
     Experiment(experiment::ExperimentArgs),
     Calibrate(calibrate::CalibrateArgs),
+    Converge(converge::ConvergeArgs),
 }
 
 /// Run the command; its exit status when it ran (`vet` fails with 2).
@@ -62,6 +64,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Cmd::Deploy(a) => deploy::run(a)?,
         Cmd::Experiment(a) => experiment::run(a)?,
         Cmd::Calibrate(a) => calibrate::run(a)?,
+        Cmd::Converge(a) => converge::run(a)?,
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -4,6 +4,7 @@
 //! files.
 
 pub mod calibration;
+pub mod convergence;
 pub mod crosscheck;
 pub mod deploy;
 pub mod experiment;

@@ -3,17 +3,19 @@
 //! simulates.
 //!
 //! Modules: `params` (the settings), `overrides` (edits of the robot and the settings),
-//! `urdf_prep` (the URDF made ready for rapier), `model` (the simulation and its `Body`
-//! implementation), `error`. No rapier type leaves the crate; the dependencies run one
-//! way: model -> urdf_prep, overrides -> params, error.
+//! `urdf_prep` (the URDF made ready for rapier), `world` (a
+//! fresh rapier world and the handles into it, in either joint formulation), `model` (the
+//! simulation and its `Body` implementation), `error`. No rapier type leaves the crate; the dependencies run one
+//! way: model -> world, urdf_prep, overrides -> params, error.
 
 pub mod error;
 pub mod model;
 pub mod overrides;
 pub mod params;
 mod urdf_prep;
+mod world;
 
 pub use error::PhysicsError;
 pub use model::{CommandOutcome, PhysicsModel};
 pub use overrides::{OverrideError, Overrides};
-pub use params::PhysicsParams;
+pub use params::{JointModel, PhysicsParams};

@@ -18,59 +18,20 @@ use rand::RngCore;
 use rapier3d::glamx::EulerRot;
 use rapier3d::math::{Pose as RPose, Real, Rotation, Vector};
 use rapier3d::prelude::{
-    CoefficientCombineRule, ColliderBuilder, ColliderHandle, JointAxesMask, JointAxis, MotorModel,
-    MultibodyJointHandle, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle,
+    CoefficientCombineRule, ColliderBuilder, ColliderHandle, RigidBodyBuilder,
 };
-use rapier3d_urdf::{urdf_rs, UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
+use rapier3d_urdf::{urdf_rs, UrdfLoaderOptions, UrdfRobot};
 use serde::Serialize;
 
 use crate::error::PhysicsError;
 use crate::overrides::Overrides;
-use crate::params::PhysicsParams;
+use crate::params::{JointModel, PhysicsParams};
 use crate::urdf_prep::{lump_fixed_leaves, parse_checked};
+use crate::world::{build_world, Layout, World};
 use gaitlab_core::action::{Command, N_JOINTS, N_LEGS};
 use gaitlab_core::body::{Body, Observation, Pose};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::stability::support_margin;
-/// Half extents of the ground box (m). Large enough that no trial walks off it (500
-/// commands of a brisk tetrapod gait cover about 13 m); its top face is the plane z = 0.
-const GROUND_HALF_EXTENT: Real = 50.0;
-const GROUND_HALF_THICKNESS: Real = 0.5;
-
-/// One actuated joint, in sensor order.
-#[derive(Clone, Copy, Debug)]
-struct JointInfo {
-    /// Index into the loaded robot's joints, and into the URDF's.
-    urdf_joint: usize,
-    urdf_joint_index: usize,
-    /// URDF velocity limit, rad/s (the effort limit is set on the motor once, in `new`).
-    velocity: Real,
-}
-
-/// A live simulation: the rapier world and the handles into it.
-struct World {
-    pw: PhysicsWorld,
-    ground: ColliderHandle,
-    /// Rigid body of every link, in the loaded robot's link order.
-    links: Vec<RigidBodyHandle>,
-    /// Colliders of every link, same order.
-    colliders: Vec<Vec<ColliderHandle>>,
-    /// The foot sphere of each leg, leg order.
-    feet: [ColliderHandle; N_LEGS],
-    /// Multibody joint of each actuated joint, in sensor order (all in one multibody).
-    joints: [MultibodyJointHandle; N_JOINTS],
-    /// The multibody link id of each actuated joint, sensor order.
-    link_ids: [usize; N_JOINTS],
-}
-
-/// Where the loaded robot's parts are: indices into the template's links and colliders.
-#[derive(Clone, Debug)]
-struct Layout {
-    joints: [JointInfo; N_JOINTS],
-    body_link: usize,
-    /// (link, collider index within the link) of each foot sphere, leg order.
-    feet: [(usize, usize); N_LEGS],
-}
 
 /// OCT1-b on flat ground, simulated with rapier3d.
 pub struct PhysicsModel {
@@ -174,13 +135,14 @@ impl PhysicsModel {
         let layout = Layout::find(robot, &urdf, &mut template, &params, &label)?;
         // Every reset builds its world from this same template, so only this first build
         // can fail.
-        let world =
-            build_world(&template, &layout, &params).map_err(|joint| PhysicsError::NotATree {
+        let world = build_world(&template, &layout, &params, params.joints).map_err(|joint| {
+            PhysicsError::NotATree {
                 file: label.clone(),
                 joint: urdf.joints[layout.joints[joint].urdf_joint_index]
                     .name
                     .clone(),
-            })?;
+            }
+        })?;
         let mut model = PhysicsModel {
             params,
             label,
@@ -306,52 +268,39 @@ impl PhysicsModel {
     }
 
     /// A fresh world with the robot at `pose`, its joints at the command's angles and its
-    /// lowest collider on the ground plane, motors holding; nothing settled yet.
+    /// lowest collider on the ground plane, motors holding; nothing settled yet. The
+    /// multibody's forward kinematics places the links; an impulse-joint world takes
+    /// their poses from a multibody one.
     fn place(&mut self, command: &Command, pose: Pose) -> Result<(), PhysicsError> {
-        self.world = build_world(&self.template, &self.layout, &self.params).map_err(|j| {
-            PhysicsError::NotATree {
-                file: self.label.clone(),
-                joint: format!("#{j}"),
-            }
-        })?;
+        let not_a_tree = |j: usize| PhysicsError::NotATree {
+            file: self.label.clone(),
+            joint: format!("#{j}"),
+        };
         let q = command_radians(command);
-        let w = &mut self.world;
-        let root = w.links[self.layout.body_link];
         let yaw = Rotation::from_rotation_z(pose.theta as Real);
-        let at = |z: Real| RPose::from_parts(Vector::new(pose.x as Real, pose.y as Real, z), yaw);
-
-        // rapier-urdf inserts multibodies at q = 0 (rapier issue #942): displace the
-        // generalized coordinates to the command's angles, then forward kinematics moves
-        // the links there.
-        w.pw.bodies[root].set_position(at(0.0), false);
-        if let Some((mb, _)) = w.pw.multibody_joints.get_mut(w.joints[0]) {
-            let mut disp = vec![0.0; mb.ndofs()];
-            for (&id, &qj) in w.link_ids.iter().zip(&q) {
-                if let Some(link) = mb.link(id) {
-                    disp[link.assembly_id()] = qj;
-                }
+        let at = RPose::from_parts(Vector::new(pose.x as Real, pose.y as Real, 0.0), yaw);
+        let mut posed = build_world(
+            &self.template,
+            &self.layout,
+            &self.params,
+            JointModel::Multibody,
+        )
+        .map_err(not_a_tree)?;
+        posed.pose_multibody(self.layout.body_link, &q, at);
+        self.world = match self.params.joints {
+            JointModel::Multibody => posed,
+            JointModel::Impulse => {
+                let mut w = build_world(
+                    &self.template,
+                    &self.layout,
+                    &self.params,
+                    JointModel::Impulse,
+                )
+                .map_err(not_a_tree)?;
+                w.copy_link_poses(&posed);
+                w
             }
-            mb.apply_displacements(&disp);
-            mb.forward_kinematics(&w.pw.bodies, true);
-            mb.update_rigid_bodies(&mut w.pw.bodies, true);
-        }
-        // Then lower (or raise) it so that its lowest collider rests on z = 0.
-        let mut lowest = Real::INFINITY;
-        for (link, colliders) in w.links.iter().zip(&w.colliders) {
-            let body_pose = *w.pw.bodies[*link].position();
-            for c in colliders {
-                let co = &w.pw.colliders[*c];
-                let local = co.position_wrt_parent().copied().unwrap_or(RPose::IDENTITY);
-                lowest = lowest.min(co.shape().compute_aabb(&(body_pose * local)).mins.z);
-            }
-        }
-        if lowest.is_finite() {
-            w.pw.bodies[root].set_position(at(-lowest), false);
-        }
-        if let Some((mb, _)) = w.pw.multibody_joints.get_mut(w.joints[0]) {
-            mb.forward_kinematics(&w.pw.bodies, true);
-            mb.update_rigid_bodies(&mut w.pw.bodies, true);
-        }
+        };
         for (j, &qj) in q.iter().enumerate() {
             self.set_motor(j, qj, 0.0);
         }
@@ -359,18 +308,11 @@ impl PhysicsModel {
     }
 
     fn set_motor(&mut self, j: usize, target: Real, velocity: Real) {
-        let w = &mut self.world;
-        if let Some((mb, id)) = w.pw.multibody_joints.get_mut(w.joints[j]) {
-            if let Some(link) = mb.link_mut(id) {
-                link.joint.data.set_motor(
-                    JointAxis::AngX,
-                    target,
-                    velocity,
-                    self.params.motor_stiffness as Real,
-                    self.params.motor_damping as Real,
-                );
-            }
-        }
+        let (kp, kd) = (
+            self.params.motor_stiffness as Real,
+            self.params.motor_damping as Real,
+        );
+        self.world.set_motor(j, target, velocity, kp, kd);
     }
 
     fn step_once(&mut self) {
@@ -380,8 +322,9 @@ impl PhysicsModel {
 
     /// Drive the motor targets toward `goal`, ramped from the present angles at the
     /// velocity limits when `ramp`, and step until every joint is within tolerance and the
-    /// body is at rest (after at least `min_steps`), or the time limit. With `stop_on_fall`
-    /// it also ends once the body tilts beyond `fall_stop_tilt`.
+    /// body has been at rest for `rest_window` (after at least `min_steps`), or the time
+    /// limit. With `stop_on_fall` it also ends once the body tilts beyond
+    /// `fall_stop_tilt`.
     fn run(
         &mut self,
         goal: [Real; N_JOINTS],
@@ -391,7 +334,10 @@ impl PhysicsModel {
     ) -> Result<(), PhysicsError> {
         let dt = self.params.dt as Real;
         let max_steps = (self.params.max_command_time / self.params.dt).ceil() as u64;
+        let rest_steps = rest_window_steps(&self.params);
         let mut target = if ramp { self.measured() } else { goal };
+        // Consecutive steps the body has been still, up to this one.
+        let mut still_for = 0u64;
         for n in 1..=max_steps {
             let mut ramping = false;
             for j in 0..N_JOINTS {
@@ -413,7 +359,8 @@ impl PhysicsModel {
             if stop_on_fall && self.tilt() > self.params.fall_stop_tilt {
                 break;
             }
-            if !ramping && n >= min_steps && self.settled(&goal) {
+            still_for = if self.still() { still_for + 1 } else { 0 };
+            if !ramping && n >= min_steps && still_for >= rest_steps && self.on_target(&goal) {
                 break;
             }
         }
@@ -427,34 +374,29 @@ impl PhysicsModel {
         Ok(())
     }
 
-    /// At rest: the body is still and every joint is at its target, or the body is still
-    /// and the robot has fallen (lying on its lifted legs loads them off their targets, so
-    /// the joint test would hold a fallen robot to the time limit).
-    fn settled(&self, goal: &[Real; N_JOINTS]) -> bool {
+    /// The body is still this step: linear and angular speed below the settle thresholds.
+    /// The move's end asks for `rest_window` of such steps in a row, so that the turning
+    /// point of a rocking body (still for an instant) is not taken for rest.
+    fn still(&self) -> bool {
         let rb = &self.world.pw.bodies[self.world.links[self.layout.body_link]];
-        let still = f64::from(rb.linvel().length()) < self.params.settle_linear_speed
-            && f64::from(rb.angvel().length()) < self.params.settle_angular_speed;
-        if !still {
-            return false;
-        }
+        f64::from(rb.linvel().length()) < self.params.settle_linear_speed
+            && f64::from(rb.angvel().length()) < self.params.settle_angular_speed
+    }
+
+    /// Every joint is within `joint_tolerance` of its goal. A fallen robot lying on its
+    /// lifted legs loads them off their targets, so its move runs to `fall_stop_tilt` or
+    /// the time limit: a fall is judged where the move ends, not at a passing lean.
+    fn on_target(&self, goal: &[Real; N_JOINTS]) -> bool {
         let tol = self.params.joint_tolerance as Real;
-        let q = self.measured();
-        q.iter().zip(goal).all(|(a, b)| (a - b).abs() <= tol) || self.fallen()
+        self.measured()
+            .iter()
+            .zip(goal)
+            .all(|(a, b)| (a - b).abs() <= tol)
     }
 
     /// Measured joint angles, rad, sensor order.
     fn measured(&self) -> [Real; N_JOINTS] {
-        let w = &self.world;
-        let mut q = [0.0; N_JOINTS];
-        if let Some((mb, _)) = w.pw.multibody_joints.get(w.joints[0]) {
-            for (slot, &id) in q.iter_mut().zip(&w.link_ids) {
-                // A revolute joint's angle is its angular-X generalized coordinate.
-                if let Some(link) = mb.link(id) {
-                    *slot = link.joint().coords()[3];
-                }
-            }
-        }
-        q
+        self.world.measured()
     }
 
     fn body_pose(&self) -> RPose {
@@ -565,230 +507,34 @@ impl Body for PhysicsModel {
     }
 }
 
-impl Layout {
-    /// Find the robot spec's joints, body and feet in the loaded robot, and configure the
-    /// joint motors of the template.
-    fn find(
-        robot: &RobotSpec,
-        urdf: &urdf_rs::Robot,
-        template: &mut UrdfRobot,
-        params: &PhysicsParams,
-        label: &str,
-    ) -> Result<Self, PhysicsError> {
-        let body_link = link_index(urdf, template, &robot.body_link, label)?;
-        let feet = find_feet(robot, urdf, template, label)?;
-        let joints = find_joints(robot, urdf, template, params, label)?;
-        Ok(Layout {
-            joints,
-            body_link,
-            feet,
-        })
-    }
-}
-
-/// A link or joint of the spec that the loaded robot lacks.
-fn missing(label: &str, kind: &'static str, name: &str) -> PhysicsError {
-    PhysicsError::Missing {
-        file: label.to_string(),
-        kind,
-        name: name.to_string(),
-    }
-}
-
-/// Index in the template of the link named `name` in the URDF.
-fn link_index(
-    urdf: &urdf_rs::Robot,
-    template: &UrdfRobot,
-    name: &str,
-    label: &str,
-) -> Result<usize, PhysicsError> {
-    template
-        .links
-        .iter()
-        .position(|l| urdf.links[l.urdf_link_index].name == name)
-        .ok_or_else(|| missing(label, "link", name))
-}
-
-/// (link, collider index within the link) of each leg's foot sphere, leg order.
-fn find_feet(
-    robot: &RobotSpec,
-    urdf: &urdf_rs::Robot,
-    template: &UrdfRobot,
-    label: &str,
-) -> Result<[(usize, usize); N_LEGS], PhysicsError> {
-    let mut feet = [(0, 0); N_LEGS];
-    for (slot, leg) in feet.iter_mut().zip(&robot.legs) {
-        // After lumping, the foot sphere is a collider of the alpha joint's child link,
-        // at the foot centre of the spec (which lumps the same way).
-        let leg_link = urdf
-            .joints
-            .iter()
-            .find(|j| j.name == leg.alpha.name)
-            .map(|j| j.child.link.clone())
-            .ok_or_else(|| missing(label, "joint", &leg.alpha.name))?;
-        let li = link_index(urdf, template, &leg_link, label)?;
-        let centre = Vector::new(
-            leg.foot_centre.x as Real,
-            leg.foot_centre.y as Real,
-            leg.foot_centre.z as Real,
-        );
-        let ci = template.links[li]
-            .colliders
-            .iter()
-            .position(|c| {
-                let co = &c.collider;
-                // Not yet attached to a body: its position is the one in the link frame.
-                let at = co
-                    .position_wrt_parent()
-                    .unwrap_or(co.position())
-                    .translation;
-                co.shape()
-                    .as_ball()
-                    .is_some_and(|b| (f64::from(b.radius) - leg.foot_radius).abs() < FOOT_MATCH)
-                    && f64::from((at - centre).length()) < FOOT_MATCH
-            })
-            .ok_or_else(|| PhysicsError::NoFootSphere {
-                file: label.to_string(),
-                link: leg_link.clone(),
-            })?;
-        *slot = (li, ci);
-    }
-    Ok(feet)
-}
-
-/// Each actuated joint of the spec in the template, sensor order, its motor configured.
-fn find_joints(
-    robot: &RobotSpec,
-    urdf: &urdf_rs::Robot,
-    template: &mut UrdfRobot,
-    params: &PhysicsParams,
-    label: &str,
-) -> Result<[JointInfo; N_JOINTS], PhysicsError> {
-    let mut joints = [JointInfo {
-        urdf_joint: 0,
-        urdf_joint_index: 0,
-        velocity: 0.0,
-    }; N_JOINTS];
-    let specs = robot.legs.iter().flat_map(|l| [&l.beta, &l.alpha]);
-    for (info, spec) in joints.iter_mut().zip(specs) {
-        let urdf_joint = template
-            .joints
-            .iter()
-            .position(|j| urdf.joints[j.urdf_joint_index].name == spec.name)
-            .ok_or_else(|| missing(label, "joint", &spec.name))?;
-        let joint = &mut template.joints[urdf_joint].joint;
-        if joint.locked_axes != JointAxesMask::LOCKED_REVOLUTE_AXES {
-            return Err(PhysicsError::NotRevolute {
-                file: label.to_string(),
-                joint: spec.name.clone(),
-            });
-        }
-        // The loader ignores limit.effort and limit.velocity: the effort caps the motor
-        // force here, the velocity limit paces the target ramp in `run`. ForceBased:
-        // stiffness and damping are absolute gains (N·m/rad, N·m·s/rad) whatever the
-        // link inertia, like a servo's position loop.
-        joint
-            .set_motor_model(JointAxis::AngX, MotorModel::ForceBased)
-            .set_motor_position(
-                JointAxis::AngX,
-                0.0,
-                params.motor_stiffness as Real,
-                params.motor_damping as Real,
-            )
-            .set_motor_max_force(JointAxis::AngX, spec.effort as Real);
-        *info = JointInfo {
-            urdf_joint,
-            urdf_joint_index: template.joints[urdf_joint].urdf_joint_index,
-            velocity: spec.velocity as Real,
-        };
-    }
-    Ok(joints)
-}
-
-/// How closely (m) a collider must match the spec's foot sphere (radius and centre); the
-/// loader works in f32.
-const FOOT_MATCH: f64 = 1e-5;
-
 /// Table 1 angles of a command in radians, sensor order.
 fn command_radians(command: &Command) -> [Real; N_JOINTS] {
     command.joint_angles_deg().map(|d| d.to_radians() as Real)
 }
 
-/// A fresh world: the ground and the robot at q = 0 at the origin. Fails (with the
-/// sensor index of the joint) if an actuated joint did not become a multibody joint.
-fn build_world(
-    template: &UrdfRobot,
-    layout: &Layout,
-    params: &PhysicsParams,
-) -> Result<World, usize> {
-    let mut pw = PhysicsWorld {
-        // URDF is Z-up; rapier's default gravity is −Y.
-        gravity: Vector::new(0.0, 0.0, -9.81),
-        ..PhysicsWorld::default()
-    };
-    let ip = &mut pw.integration_parameters;
-    ip.dt = params.dt as Real;
-    ip.num_solver_iterations = params.solver_iterations;
-    ip.num_internal_pgs_iterations = params.pgs_iterations;
-    // Recycled contacts keep their `dist` from the last full update: a resting foot's
-    // distance would freeze and the contact filter read stale values (docs/decisions.md §8).
-    ip.contact_recycling = false;
-    ip.normalized_prediction_distance = params.prediction_distance as Real;
+/// The rest window in steps: at least one, rounded up so that the body is still for at
+/// least `rest_window` (a tolerance absorbs the rounding of e.g. 0.05 / 0.01).
+fn rest_window_steps(params: &PhysicsParams) -> u64 {
+    ((params.rest_window / params.dt) - 1e-9).ceil().max(1.0) as u64
+}
 
-    let ground_body = pw.bodies.insert(RigidBodyBuilder::fixed());
-    let ground = pw.colliders.insert_with_parent(
-        ColliderBuilder::cuboid(
-            GROUND_HALF_EXTENT,
-            GROUND_HALF_EXTENT,
-            GROUND_HALF_THICKNESS,
-        )
-        .translation(Vector::new(0.0, 0.0, -GROUND_HALF_THICKNESS))
-        .friction(params.ground_friction as Real)
-        .friction_combine_rule(CoefficientCombineRule::Average),
-        ground_body,
-        &mut pw.bodies,
-    );
+#[cfg(test)]
+mod tests {
+    use super::*;
 
-    // Self-contacts off: each coxa box sits flush against the body's side and each femur
-    // against its coxa, so the links of a leg and the body touch at every hip by
-    // construction, and adjacent legs never cross at Table 1 angles (URDF header).
-    // Contacts among the robot's own links would only add spurious forces and solver work.
-    let handles = template.clone().insert_using_multibody_joints(
-        &mut pw.bodies,
-        &mut pw.colliders,
-        &mut pw.multibody_joints,
-        UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
-    );
-    let links = handles.links.iter().map(|l| l.body).collect();
-    let colliders: Vec<Vec<ColliderHandle>> = handles
-        .links
-        .iter()
-        .map(|l| l.colliders.iter().map(|c| c.handle).collect())
-        .collect();
-    let feet = layout.feet.map(|(l, c)| colliders[l][c]);
-    // The actuated joints must all be links of one multibody (the body's): `measured` and
-    // `place` address them through the first one's.
-    let mut joints = Vec::with_capacity(N_JOINTS);
-    let mut link_ids = [0; N_JOINTS];
-    let mut first = None;
-    for (j, info) in layout.joints.iter().enumerate() {
-        let handle = handles.joints[info.urdf_joint].joint.ok_or(j)?;
-        let (mb, id) = pw.multibody_joints.get(handle).ok_or(j)?;
-        let mb: *const _ = mb;
-        if *first.get_or_insert(mb) != mb {
-            return Err(j);
-        }
-        joints.push(handle);
-        link_ids[j] = id;
+    #[test]
+    fn the_rest_window_is_a_whole_number_of_steps_no_shorter_than_asked() {
+        let steps = |dt: f64, w: f64| {
+            rest_window_steps(&PhysicsParams {
+                dt,
+                rest_window: w,
+                ..PhysicsParams::default()
+            })
+        };
+        assert_eq!(steps(0.01, 0.05), 5);
+        assert_eq!(steps(0.002, 0.05), 25);
+        assert_eq!(steps(0.01, 0.051), 6);
+        // A zero window is one still step: the test looks at the step it ends on.
+        assert_eq!(steps(0.01, 0.0), 1);
     }
-    let joints = joints.try_into().map_err(|_| 0usize)?;
-    Ok(World {
-        pw,
-        ground,
-        links,
-        colliders,
-        feet,
-        joints,
-        link_ids,
-    })
 }

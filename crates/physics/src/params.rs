@@ -4,6 +4,26 @@
 
 use serde::{Deserialize, Serialize};
 
+/// The joint formulation of the rapier model (`PhysicsParams::joints`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum JointModel {
+    /// One rapier multibody in reduced coordinates: the joints cannot open.
+    Multibody,
+    /// Impulse joints: every link a free rigid body, the joints solver constraints.
+    Impulse,
+}
+
+impl JointModel {
+    /// The name in TOML and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            JointModel::Multibody => "multibody",
+            JointModel::Impulse => "impulse",
+        }
+    }
+}
+
 /// Parameters of the physics model. Every field has a default; a TOML table may give
 /// any subset of them.
 ///
@@ -28,6 +48,10 @@ pub struct PhysicsParams {
     /// `num_internal_pgs_iterations`. Default 4: cheap, and with 1 the body never comes to
     /// rest (it creeps at ~1 cm/s) and a symmetric gait drifts sideways.
     pub pgs_iterations: usize,
+    /// How the robot's joints are simulated: `multibody` (reduced coordinates, exact
+    /// joints; the default) or `impulse` (each link a rigid body held by solver
+    /// constraints). The convergence study compares them (docs/physics.md).
+    pub joints: JointModel,
     /// Coulomb friction coefficient between the robot (every collider, the feet in
     /// practice) and the ground, dimensionless. Default 0.8 (rubber foot on linoleum,
     /// the paper's floor).
@@ -47,6 +71,11 @@ pub struct PhysicsParams {
     /// end a step while the body still rocks on its feet, with feet momentarily off the
     /// ground.
     pub settle_angular_speed: f64,
+    /// A move ends once the body has stayed still (below both settle speeds) for this
+    /// long, with every joint in tolerance, s. Default 0.05 s: a rocking body is still
+    /// for an instant at each turning point, and a one-step test ended moves there,
+    /// mid-lean (docs/physics.md "Rest and fall").
+    pub rest_window: f64,
     /// Longest simulated time one command (or the settling after a reset) may take, s.
     /// Default 1.0 s; a Table 1 move takes 0.16 s at 5 rad/s, a stable step has usually
     /// settled by 0.5 s, getting up after a fall can take most of a second.
@@ -84,12 +113,14 @@ impl Default for PhysicsParams {
             dt: 0.01,
             solver_iterations: 1,
             pgs_iterations: 4,
+            joints: JointModel::Multibody,
             ground_friction: 0.8,
             motor_stiffness: 1000.0,
             motor_damping: 5.0,
             joint_tolerance: 0.01,
             settle_linear_speed: 0.005,
             settle_angular_speed: 0.05,
+            rest_window: 0.05,
             max_command_time: 1.0,
             min_settle_time: 0.1,
             contact_distance: 1e-3,
@@ -124,6 +155,7 @@ impl PhysicsParams {
             ("ground_friction", self.ground_friction),
             ("motor_damping", self.motor_damping),
             ("min_settle_time", self.min_settle_time),
+            ("rest_window", self.rest_window),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!(
@@ -150,6 +182,12 @@ impl PhysicsParams {
             if v == 0 {
                 return Err(format!("physics.{name} must be >= 1, got 0"));
             }
+        }
+        if self.rest_window > self.max_command_time {
+            return Err(format!(
+                "physics.rest_window ({} s) must be at most physics.max_command_time ({} s)",
+                self.rest_window, self.max_command_time
+            ));
         }
         // A step longer than a command, or so short that a command needs billions of
         // steps, is a typo.
@@ -180,6 +218,9 @@ mod tests {
         assert_eq!(some.dt, 0.005);
         assert_eq!(some.fall_tilt, 0.2);
         assert_eq!(some.ground_friction, p.ground_friction);
+        let impulse: PhysicsParams = toml::from_str("joints = \"impulse\"").unwrap();
+        assert_eq!(impulse.joints, JointModel::Impulse);
+        assert!(toml::from_str::<PhysicsParams>("joints = \"hinge\"").is_err());
     }
 
     #[test]
@@ -210,5 +251,7 @@ mod tests {
         bad(|p| p.solver_iterations = 0, "solver_iterations");
         bad(|p| p.pgs_iterations = 0, "pgs_iterations");
         bad(|p| p.fall_tilt = 0.0, "fall_tilt");
+        bad(|p| p.rest_window = -0.01, "rest_window must be");
+        bad(|p| p.rest_window = 5.0, "rest_window (5 s)");
     }
 }

@@ -388,3 +388,35 @@ fn move_to_leaves_a_fallen_robot_where_it_fell() {
     // Lying on its lifted right legs, not set back into 11111111.
     assert!(joint_error_deg(&o, &cmd("11113333")) < 5.0, "{o:?}");
 }
+
+/// A move ends once the body has stayed at rest for `rest_window`: a longer window
+/// makes the same move last about that much longer, and changes nothing else.
+#[test]
+fn a_move_ends_after_the_body_has_rested_for_the_window() {
+    let timed = |rest_window: f64| {
+        let mut m = PhysicsModel::new(
+            &RobotSpec::oct1b(),
+            OCT1B_URDF,
+            EMBEDDED_URDF_LABEL,
+            PhysicsParams {
+                rest_window,
+                ..PhysicsParams::default()
+            },
+        )
+        .unwrap();
+        m.reset(&Command::STANDING, Pose::default()).unwrap();
+        let o = m.move_to(&cmd("22222222")).unwrap();
+        (m.last_outcome().duration, pose(&o).x, o.stable)
+    };
+    let dt = PhysicsParams::default().dt;
+    let (short, x_short, stable_short) = timed(0.05);
+    let (long, x_long, stable_long) = timed(0.25);
+    assert!(stable_short && stable_long);
+    assert!(
+        long - short >= 0.2 - dt - 1e-9,
+        "a 0.2 s longer window lengthened the move by {:.3} s",
+        long - short
+    );
+    // At rest means at rest: waiting longer does not move the robot.
+    assert!((x_long - x_short).abs() < 1e-4, "{x_short} vs {x_long}");
+}

@@ -1,0 +1,272 @@
+//! The convergence study's input: the reference setting, the candidates, and how much
+//! of each measure to run (a TOML file, `experiments/convergence.toml`).
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::files;
+use gaitlab_physics::{JointModel, PhysicsParams};
+
+/// The numerical settings a study varies; every other physics parameter keeps its
+/// built-in default, so a setting means the same whatever the defaults' step is.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Setting {
+    /// Time step, s.
+    pub dt: f64,
+    /// rapier solver iterations (substeps) per step.
+    pub solver_iterations: usize,
+    /// Gauss-Seidel sweeps per iteration.
+    pub pgs_iterations: usize,
+    /// Joint formulation.
+    pub joints: JointModel,
+}
+
+impl Setting {
+    /// The full physics parameters of this setting.
+    pub fn params(&self) -> PhysicsParams {
+        PhysicsParams {
+            dt: self.dt,
+            solver_iterations: self.solver_iterations,
+            pgs_iterations: self.pgs_iterations,
+            joints: self.joints,
+            ..PhysicsParams::default()
+        }
+    }
+
+    /// A short name: `multibody 2 ms 4×8`.
+    pub fn label(&self) -> String {
+        format!(
+            "{} {} ms {}×{}",
+            self.joints.name(),
+            self.dt * 1e3,
+            self.solver_iterations,
+            self.pgs_iterations
+        )
+    }
+
+    /// Solver iterations per simulated second: the work that dominates a multibody step
+    /// (its mass matrix is rebuilt once per iteration), used to rank settings by cost
+    /// without a clock.
+    pub fn iterations_per_second(&self) -> f64 {
+        self.solver_iterations as f64 / self.dt
+    }
+}
+
+/// The thresholds a candidate must meet against the reference to be chosen.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Criteria {
+    /// Largest |sideways motion| of Example 1, m (the move is mirror-symmetric: exact
+    /// physics gives zero). Default 0.0005.
+    pub example_1_sideways_m: f64,
+    /// Largest |rotation| of Example 1, degrees. Default 0.05.
+    pub example_1_rotation_deg: f64,
+    /// Smallest share of from-standing verdicts equal to the reference's. Default 0.99.
+    pub standing_agreement: f64,
+    /// Largest RMS difference of per-move forward and sideways motion, cm. Default 0.2.
+    pub move_rms_cm: f64,
+    /// Largest RMS difference of per-move rotation, degrees. Default 0.5.
+    pub move_rms_deg: f64,
+}
+
+impl Default for Criteria {
+    fn default() -> Self {
+        Criteria {
+            example_1_sideways_m: 0.0005,
+            example_1_rotation_deg: 0.05,
+            standing_agreement: 0.99,
+            move_rms_cm: 0.2,
+            move_rms_deg: 0.5,
+        }
+    }
+}
+
+/// A convergence study.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyFile {
+    /// Name in the report.
+    pub name: String,
+    /// Commands executed from standing (drawn without replacement). Default 2000.
+    #[serde(default = "default_commands")]
+    pub commands: usize,
+    /// Seed of the command sample. Default 1.
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// Transitions of the calibration design (its seed 1, margin 2 cm). Default 240.
+    #[serde(default = "default_transitions")]
+    pub transitions: usize,
+    /// Experiment file whose learned rule sets are vetted under every setting that
+    /// passes the cheaper measures (resolved against this file's directory). None: no
+    /// rule sets.
+    pub rule_sets: Option<PathBuf>,
+    /// Vet the rule sets under every candidate, not only those that pass the other
+    /// criteria. Default false (the vetting is most of a study's cost).
+    #[serde(default)]
+    pub vet_all: bool,
+    #[serde(default)]
+    pub criteria: Criteria,
+    /// The setting every candidate is compared with; it must be finer than each.
+    pub reference: Setting,
+    #[serde(rename = "candidate")]
+    pub candidates: Vec<Setting>,
+}
+
+fn default_commands() -> usize {
+    2000
+}
+fn default_seed() -> u64 {
+    1
+}
+fn default_transitions() -> usize {
+    240
+}
+
+/// Why a study file is unusable.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyFileError {
+    #[error(transparent)]
+    File(#[from] files::FileError),
+    #[error("{path}: {message}")]
+    Invalid { path: PathBuf, message: String },
+}
+
+impl StudyFile {
+    /// Parse a study document; `path` names it in errors.
+    pub fn from_toml(text: &str, path: &Path) -> Result<Self, StudyFileError> {
+        let invalid = |message: String| StudyFileError::Invalid {
+            path: path.to_path_buf(),
+            message,
+        };
+        let file: StudyFile =
+            toml::from_str(text).map_err(|e| invalid(e.to_string().trim_end().to_string()))?;
+        file.validate().map_err(invalid)?;
+        Ok(file)
+    }
+
+    /// Read a study file; a relative `rule_sets` is resolved against its directory.
+    pub fn load(path: &Path) -> Result<Self, StudyFileError> {
+        let text = files::read_to_string(path)?;
+        let mut file = Self::from_toml(&text, path)?;
+        if let Some(r) = &file.rule_sets {
+            if r.is_relative() {
+                file.rule_sets = Some(path.parent().unwrap_or(Path::new(".")).join(r));
+            }
+        }
+        Ok(file)
+    }
+
+    /// Check ranges; the message names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        if !(1..=gaitlab_core::action::N_COMMANDS).contains(&self.commands) {
+            return Err(format!(
+                "commands must be between 1 and 65536, got {}",
+                self.commands
+            ));
+        }
+        if !(8..=10_000).contains(&self.transitions) {
+            return Err(format!(
+                "transitions must be between 8 and 10000, got {}",
+                self.transitions
+            ));
+        }
+        if self.candidates.is_empty() {
+            return Err("at least one [[candidate]] is needed".into());
+        }
+        let check = |name: &str, s: &Setting| {
+            s.params()
+                .validate()
+                .map_err(|e| format!("{name}: {}", e.replace("physics.", "")))
+        };
+        check("reference", &self.reference)?;
+        let r = &self.reference;
+        for (i, c) in self.candidates.iter().enumerate() {
+            check(&format!("candidate[{i}]"), c)?;
+            // Finer: no longer a step, no fewer iterations or sweeps, and not the same.
+            let finer = r.dt <= c.dt
+                && r.solver_iterations >= c.solver_iterations
+                && r.pgs_iterations >= c.pgs_iterations
+                && (r.dt, r.solver_iterations, r.pgs_iterations)
+                    != (c.dt, c.solver_iterations, c.pgs_iterations);
+            if !finer {
+                return Err(format!(
+                    "reference ({}) must be finer than candidate[{i}] ({}): a step no longer, \
+                     and no fewer solver iterations or PGS sweeps",
+                    r.label(),
+                    c.label()
+                ));
+            }
+        }
+        let c = &self.criteria;
+        for (name, v) in [
+            ("criteria.example_1_sideways_m", c.example_1_sideways_m),
+            ("criteria.example_1_rotation_deg", c.example_1_rotation_deg),
+            ("criteria.move_rms_cm", c.move_rms_cm),
+            ("criteria.move_rms_deg", c.move_rms_deg),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("{name} must be a finite number >= 0, got {v}"));
+            }
+        }
+        if !(0.0..=1.0).contains(&c.standing_agreement) {
+            return Err(format!(
+                "criteria.standing_agreement must be between 0 and 1, got {}",
+                c.standing_agreement
+            ));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MIN: &str = "name = \"t\"\n[reference]\ndt = 0.001\nsolver_iterations = 8\npgs_iterations = 8\njoints = \"multibody\"\n[[candidate]]\ndt = 0.01\nsolver_iterations = 1\npgs_iterations = 4\njoints = \"multibody\"\n";
+
+    #[test]
+    fn a_minimal_file_takes_the_defaults() {
+        let f = StudyFile::from_toml(MIN, Path::new("s.toml")).unwrap();
+        assert_eq!((f.commands, f.seed, f.transitions), (2000, 1, 240));
+        assert_eq!(f.criteria, Criteria::default());
+        assert_eq!(f.candidates[0].label(), "multibody 10 ms 1×4");
+        assert_eq!(f.reference.iterations_per_second(), 8000.0);
+    }
+
+    #[test]
+    fn the_reference_must_be_finer_than_every_candidate() {
+        let coarse = MIN.replace("dt = 0.001", "dt = 0.02");
+        let e = StudyFile::from_toml(&coarse, Path::new("s.toml")).unwrap_err();
+        assert!(e.to_string().contains("s.toml: reference"), "{e}");
+        assert!(e.to_string().contains("candidate[0]"), "{e}");
+        let same = MIN.replace(
+            "dt = 0.001\nsolver_iterations = 8\npgs_iterations = 8",
+            "dt = 0.01\nsolver_iterations = 1\npgs_iterations = 4",
+        );
+        assert!(StudyFile::from_toml(&same, Path::new("s.toml")).is_err());
+    }
+
+    #[test]
+    fn bad_fields_are_named() {
+        let e = StudyFile::from_toml(
+            &MIN.replace("dt = 0.01\n", "dt = -1.0\n"),
+            Path::new("s.toml"),
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("candidate[0]: dt"), "{e}");
+        let e =
+            StudyFile::from_toml(&format!("commands = 0\n{MIN}"), Path::new("s.toml")).unwrap_err();
+        assert!(e.to_string().contains("commands must be"), "{e}");
+        let e =
+            StudyFile::from_toml(&format!("colour = 1\n{MIN}"), Path::new("s.toml")).unwrap_err();
+        assert!(e.to_string().contains("colour"), "{e}");
+        let e = StudyFile::from_toml(
+            &MIN.replace("\"multibody\"\n[[", "\"hinge\"\n[["),
+            Path::new("s.toml"),
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("hinge"), "{e}");
+    }
+}

@@ -1,0 +1,252 @@
+//! `gaitlab converge`: the convergence study of the physics model's numerical settings
+//! (docs/physics.md "Convergence"). Every candidate setting (time step, solver iterations,
+//! PGS sweeps, joint formulation) is measured against a finer reference on Example 1,
+//! on commands executed from standing, on the calibration design's moves and, when it
+//! passes those, on the vetting of the paper protocol's learned rule sets; the cheapest
+//! setting meeting every criterion is named.
+//!
+//! Modules: `file` (the study's TOML), `measure` (one setting's measures), `report`
+//! (comparison, criteria, choice, table).
+
+pub mod file;
+pub mod measure;
+pub mod report;
+
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+pub use file::{Criteria, Setting, StudyFile, StudyFileError};
+pub use report::{SettingResult, Study};
+
+use crate::crosscheck::sample_commands;
+use crate::experiment::protocol::learn_all;
+use crate::experiment::{ExperimentError, ExperimentFile};
+use crate::files::{self, FileError};
+use crate::learning::summarize;
+use crate::outputs::{write_csv, write_json, OutputError};
+use crate::ruleset::RuleSetFile;
+use crate::vetting::{PhysicsTarget, VetError};
+use gaitlab_core::action::Command;
+use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
+use gaitlab_core::robot::RobotSpec;
+use gaitlab_lcs::episode::Mode;
+use gaitlab_physics::{Overrides, PhysicsError};
+use measure::{design_moves, example_1, from_standing, vet_rule_sets};
+use report::{compare, Measured, SCHEMA};
+
+/// Why a study could not run or be written.
+#[derive(Debug, thiserror::Error)]
+pub enum ConvergenceError {
+    #[error(transparent)]
+    File(#[from] StudyFileError),
+    #[error("rule sets: {0}")]
+    Experiment(#[from] ExperimentError),
+    #[error("{setting}: {source}")]
+    Physics {
+        setting: String,
+        source: PhysicsError,
+    },
+    #[error("{setting}: {source}")]
+    Vet { setting: String, source: VetError },
+    #[error("encoding a rule set: {0}")]
+    Encode(String),
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    #[error(transparent)]
+    Write(#[from] FileError),
+}
+
+/// What the caller hears of a running study (a progress bar).
+pub struct StudyProgress<'a> {
+    /// A phase starts: its name and the units it will tick.
+    pub on_phase: &'a dyn Fn(&str, u64),
+    /// One unit done (a command, a move, a vetting command), from any thread.
+    pub on_unit: &'a (dyn Fn() + Sync),
+}
+
+/// One row of `timing.csv`: what a setting's from-standing commands cost in wall-clock
+/// time. The one output of a study that is not reproducible.
+#[derive(Clone, Debug, Serialize)]
+pub struct Timing {
+    pub setting: String,
+    pub simulated_s: f64,
+    pub busy_s: f64,
+    pub ms_per_simulated_s: f64,
+    pub real_time_factor: f64,
+}
+
+/// Run `study` and write `convergence.json`, `convergence.md` and `timing.csv` to `out`.
+pub fn run_and_write(
+    study: &StudyFile,
+    out: &Path,
+    progress: &StudyProgress,
+) -> Result<Study, ConvergenceError> {
+    let robot = RobotSpec::oct1b();
+    let rule_sets = match &study.rule_sets {
+        Some(path) => learn_rule_sets(path, &robot)?,
+        None => Vec::new(),
+    };
+    let commands = sample_commands(study.commands, study.seed);
+    let mut timings = Vec::new();
+    let reference = measure_setting(
+        study,
+        &study.reference,
+        &robot,
+        &commands,
+        &rule_sets,
+        true,
+        progress,
+        &mut timings,
+    )?;
+    let mut candidates = Vec::new();
+    for c in &study.candidates {
+        let mut m = measure_setting(
+            study,
+            c,
+            &robot,
+            &commands,
+            &rule_sets,
+            false,
+            progress,
+            &mut timings,
+        )?;
+        let cheap = compare(&m, &reference, &commands, &study.criteria);
+        if !rule_sets.is_empty() && (study.vet_all || cheap.checks.cheap()) {
+            vet_setting(c, &rule_sets, progress, &mut m)?;
+        }
+        candidates.push(compare(&m, &reference, &commands, &study.criteria));
+    }
+    let chosen = report::choose(&candidates).map(|c| c.label.clone());
+    let result = Study {
+        schema: SCHEMA,
+        name: study.name.clone(),
+        seed: study.seed,
+        commands: commands.len(),
+        transitions: study.transitions,
+        criteria: study.criteria,
+        rule_sets: study.rule_sets.as_ref().map(|p| p.display().to_string()),
+        reference: compare(&reference, &reference, &commands, &study.criteria),
+        candidates,
+        chosen,
+    };
+    write_json(&out.join("convergence.json"), &result)?;
+    files::write_atomic(&out.join("convergence.md"), result.markdown().as_bytes())?;
+    write_csv(&out.join("timing.csv"), &timings)?;
+    Ok(result)
+}
+
+/// Learn the rule sets of the experiment file at `path` (its seeds, episodes and
+/// learning parameters), without writing anything.
+fn learn_rule_sets(
+    path: &PathBuf,
+    robot: &RobotSpec,
+) -> Result<Vec<(RuleSetFile, String)>, ConvergenceError> {
+    let exp = ExperimentFile::load(path)?;
+    learn_all(&exp, robot, &|| ())
+        .iter()
+        .map(|run| {
+            let summary = summarize(run.seed, &run.history, run.system.len());
+            let file = RuleSetFile::new(
+                &run.system,
+                run.seed,
+                run.history.len(),
+                EMBEDDED_URDF_LABEL.to_string(),
+                run.params.clone(),
+                summary,
+            );
+            let text = file
+                .to_json()
+                .map_err(|e| ConvergenceError::Encode(e.to_string()))?;
+            Ok((file, text))
+        })
+        .collect()
+}
+
+/// Example 1, the from-standing commands and the design's moves under `setting`; the
+/// rule sets too when `vet`.
+#[allow(clippy::too_many_arguments)]
+fn measure_setting(
+    study: &StudyFile,
+    setting: &Setting,
+    robot: &RobotSpec,
+    commands: &[Command],
+    rule_sets: &[(RuleSetFile, String)],
+    vet: bool,
+    progress: &StudyProgress,
+    timings: &mut Vec<Timing>,
+) -> Result<Measured, ConvergenceError> {
+    let label = setting.label();
+    let physics = setting.params();
+    let overrides = Overrides::default();
+    let target = PhysicsTarget {
+        urdf_xml: OCT1B_URDF,
+        urdf_label: EMBEDDED_URDF_LABEL,
+        overrides: &overrides,
+        physics: &physics,
+    };
+    let err = |source| ConvergenceError::Physics {
+        setting: label.clone(),
+        source,
+    };
+    let example_1 = example_1(&target).map_err(err)?;
+    (progress.on_phase)(&format!("{label}: from standing"), commands.len() as u64);
+    let standing = from_standing(&target, commands, progress.on_unit).map_err(err)?;
+    timings.push(Timing {
+        setting: label.clone(),
+        simulated_s: standing.simulated_s,
+        busy_s: standing.busy_s,
+        ms_per_simulated_s: 1e3 * standing.busy_s / standing.simulated_s.max(1e-9),
+        real_time_factor: standing.simulated_s / standing.busy_s.max(1e-9),
+    });
+    (progress.on_phase)(&format!("{label}: moves"), study.transitions as u64);
+    let moves = design_moves(&target, robot, study.transitions, progress.on_unit).map_err(err)?;
+    let mut m = Measured {
+        setting: *setting,
+        example_1,
+        standing,
+        moves,
+        frozen: None,
+        learning: None,
+    };
+    if vet && !rule_sets.is_empty() {
+        vet_setting(setting, rule_sets, progress, &mut m)?;
+    }
+    Ok(m)
+}
+
+/// Vet every rule set, frozen then learning, under `setting`, into `m`.
+fn vet_setting(
+    setting: &Setting,
+    rule_sets: &[(RuleSetFile, String)],
+    progress: &StudyProgress,
+    m: &mut Measured,
+) -> Result<(), ConvergenceError> {
+    let label = setting.label();
+    let physics = setting.params();
+    let overrides = Overrides::default();
+    let target = PhysicsTarget {
+        urdf_xml: OCT1B_URDF,
+        urdf_label: EMBEDDED_URDF_LABEL,
+        overrides: &overrides,
+        physics: &physics,
+    };
+    let budget: u64 = rule_sets
+        .iter()
+        .map(|(f, _)| f.params.task.max_steps as u64)
+        .sum();
+    for (mode, slot) in [
+        (Mode::Frozen, &mut m.frozen),
+        (Mode::Learning, &mut m.learning),
+    ] {
+        (progress.on_phase)(&format!("{label}: rule sets, {mode:?}"), budget);
+        let runs = vet_rule_sets(&target, rule_sets, mode, progress.on_unit).map_err(|source| {
+            ConvergenceError::Vet {
+                setting: label.clone(),
+                source,
+            }
+        })?;
+        *slot = Some(runs);
+    }
+    Ok(())
+}

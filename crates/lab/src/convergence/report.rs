@@ -1,0 +1,308 @@
+//! What a convergence study found: each setting's measures against the reference, the
+//! criteria it meets, the cheapest setting that meets them all, and the Markdown table.
+
+use serde::Serialize;
+
+use crate::convergence::file::{Criteria, Setting};
+use crate::convergence::measure::{Example1, Move, RuleSetRun, Standing};
+use gaitlab_core::action::Command;
+use gaitlab_core::stats::rms;
+
+/// Version of `convergence.json`.
+pub const SCHEMA: u32 = 1;
+
+/// How many disagreeing commands a result names.
+const MAX_EXAMPLES: usize = 20;
+
+/// RMS differences of the design's per-move motion from the reference's.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct MoveRms {
+    pub forward_cm: f64,
+    pub sideways_cm: f64,
+    pub rotation_deg: f64,
+}
+
+/// Which criteria a setting meets (None: not measured).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Checks {
+    pub example_1: bool,
+    pub standing: bool,
+    pub moves: bool,
+    pub frozen_verdicts: Option<bool>,
+}
+
+impl Checks {
+    /// The measures that need no rule-set vetting all pass.
+    pub fn cheap(&self) -> bool {
+        self.example_1 && self.standing && self.moves
+    }
+
+    /// Every criterion was measured and met.
+    pub fn all(&self) -> bool {
+        self.cheap() && self.frozen_verdicts == Some(true)
+    }
+}
+
+/// One setting's measures.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SettingResult {
+    pub label: String,
+    pub setting: Setting,
+    pub iterations_per_second: f64,
+    pub example_1: Example1,
+    /// Of the commands executed from standing: how many ended stable, the share whose
+    /// verdict equals the reference's, and the first commands that differ.
+    pub standing_stable: usize,
+    pub standing_agreement: f64,
+    pub standing_disagreements: Vec<String>,
+    /// Simulated time and steps of the from-standing commands.
+    pub standing_simulated_s: f64,
+    pub standing_steps: u64,
+    /// Designed moves that ended unstable (the design avoids falls).
+    pub moves_fell: usize,
+    pub move_rms: MoveRms,
+    /// One trial per rule set, seed order; None when not vetted under this setting.
+    pub frozen: Option<Vec<RuleSetRun>>,
+    pub learning: Option<Vec<RuleSetRun>>,
+    pub checks: Checks,
+}
+
+/// The raw measures of a setting, before comparison.
+pub struct Measured {
+    pub setting: Setting,
+    pub example_1: Example1,
+    pub standing: Standing,
+    pub moves: Vec<Move>,
+    pub frozen: Option<Vec<RuleSetRun>>,
+    pub learning: Option<Vec<RuleSetRun>>,
+}
+
+/// Compare `m` with the reference's measures `r` (the reference compares with itself).
+pub fn compare(
+    m: &Measured,
+    r: &Measured,
+    commands: &[Command],
+    criteria: &Criteria,
+) -> SettingResult {
+    let same = m
+        .standing
+        .stable
+        .iter()
+        .zip(&r.standing.stable)
+        .filter(|(a, b)| a == b)
+        .count();
+    let agreement = same as f64 / commands.len().max(1) as f64;
+    let disagreements = commands
+        .iter()
+        .zip(m.standing.stable.iter().zip(&r.standing.stable))
+        .filter(|(_, (a, b))| a != b)
+        .take(MAX_EXAMPLES)
+        .map(|(c, _)| c.to_string())
+        .collect();
+    let diff = |f: fn(&Move) -> f64| -> f64 {
+        rms(m.moves.iter().zip(&r.moves).map(|(a, b)| f(a) - f(b)))
+    };
+    let move_rms = MoveRms {
+        forward_cm: diff(|m| m.0),
+        sideways_cm: diff(|m| m.1),
+        rotation_deg: diff(|m| m.2),
+    };
+    let e = &m.example_1;
+    let frozen_verdicts = match (&m.frozen, &r.frozen) {
+        (Some(a), Some(b)) => Some(a.iter().map(|t| t.passed).eq(b.iter().map(|t| t.passed))),
+        _ => None,
+    };
+    let checks = Checks {
+        example_1: e.sideways_mm.abs() <= criteria.example_1_sideways_m * 1e3
+            && e.rotation_deg.abs() <= criteria.example_1_rotation_deg,
+        standing: agreement >= criteria.standing_agreement,
+        moves: move_rms.forward_cm <= criteria.move_rms_cm
+            && move_rms.sideways_cm <= criteria.move_rms_cm
+            && move_rms.rotation_deg <= criteria.move_rms_deg,
+        frozen_verdicts,
+    };
+    SettingResult {
+        label: m.setting.label(),
+        setting: m.setting,
+        iterations_per_second: m.setting.iterations_per_second(),
+        example_1: m.example_1,
+        standing_stable: m.standing.stable.iter().filter(|s| **s).count(),
+        standing_agreement: agreement,
+        standing_disagreements: disagreements,
+        standing_simulated_s: m.standing.simulated_s,
+        standing_steps: m.standing.steps,
+        moves_fell: m.moves.iter().filter(|m| m.3).count(),
+        move_rms,
+        frozen: m.frozen.clone(),
+        learning: m.learning.clone(),
+        checks,
+    }
+}
+
+/// A whole study (`convergence.json`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Study {
+    pub schema: u32,
+    pub name: String,
+    /// Seed of the command sample, and its size; the design's transitions.
+    pub seed: u64,
+    pub commands: usize,
+    pub transitions: usize,
+    pub criteria: Criteria,
+    /// Where the rule sets came from (the experiment file), if any.
+    pub rule_sets: Option<String>,
+    pub reference: SettingResult,
+    pub candidates: Vec<SettingResult>,
+    /// The candidate with the fewest solver iterations per simulated second (then the
+    /// fewest sweeps) that meets every criterion; None if none does.
+    pub chosen: Option<String>,
+}
+
+/// The cheapest candidate meeting every criterion.
+pub fn choose(candidates: &[SettingResult]) -> Option<&SettingResult> {
+    candidates.iter().filter(|c| c.checks.all()).min_by(|a, b| {
+        let key = |c: &SettingResult| {
+            (
+                c.iterations_per_second,
+                c.setting.pgs_iterations,
+                c.setting.joints == gaitlab_physics::JointModel::Multibody,
+            )
+        };
+        key(a)
+            .partial_cmp(&key(b))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    })
+}
+
+/// Passed / reached the goal / total falls of a set of vetting trials.
+fn vetting_cell(runs: &Option<Vec<RuleSetRun>>) -> String {
+    match runs {
+        None => "—".into(),
+        Some(r) => format!(
+            "{} / {} / {}",
+            r.iter().filter(|t| t.passed).count(),
+            r.iter().filter(|t| t.reached_goal).count(),
+            r.iter().map(|t| t.falls).sum::<usize>()
+        ),
+    }
+}
+
+fn mark(ok: bool) -> &'static str {
+    if ok {
+        "yes"
+    } else {
+        "**no**"
+    }
+}
+
+impl Study {
+    /// The study table and, per rule set, the verdicts and falls under each setting
+    /// that vetted them.
+    pub fn markdown(&self) -> String {
+        let c = &self.criteria;
+        let mut s = format!(
+            "# {}\n\nReference: {}. {} commands executed from standing (seed {}), {} designed \
+             moves. Criteria: Example 1 sideways ≤ {} mm and rotation ≤ {}°; from-standing \
+             verdicts ≥ {} % equal to the reference's; per-move RMS ≤ {} cm (forward and \
+             sideways) and ≤ {}°; identical frozen verdicts on the rule sets.\n\n",
+            self.name,
+            self.reference.label,
+            self.commands,
+            self.seed,
+            self.transitions,
+            c.example_1_sideways_m * 1e3,
+            c.example_1_rotation_deg,
+            c.standing_agreement * 100.0,
+            c.move_rms_cm,
+            c.move_rms_deg
+        );
+        s.push_str(
+            "| setting | iterations/s | Ex 1 forward cm | Ex 1 sideways mm | Ex 1 rotation ° \
+             | standing agreement % | RMS Δv cm | RMS sideways cm | RMS Δθ ° \
+             | frozen pass / goal / falls | learning pass / goal / falls | meets all |\n\
+             |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|:---:|\n",
+        );
+        for r in std::iter::once(&self.reference).chain(&self.candidates) {
+            let e = &r.example_1;
+            let is_ref = std::ptr::eq(r, &self.reference);
+            s.push_str(&format!(
+                "| {}{} | {:.0} | {:.2} | {:+.3} | {:+.3} | {:.2} | {:.3} | {:.3} | {:.3} | {} | {} | {} |\n",
+                r.label,
+                if is_ref { " (reference)" } else { "" },
+                r.iterations_per_second,
+                e.forward_cm,
+                e.sideways_mm,
+                e.rotation_deg,
+                r.standing_agreement * 100.0,
+                r.move_rms.forward_cm,
+                r.move_rms.sideways_cm,
+                r.move_rms.rotation_deg,
+                vetting_cell(&r.frozen),
+                vetting_cell(&r.learning),
+                if is_ref { "—" } else { mark(r.checks.all()) },
+            ));
+        }
+        s.push_str(&format!(
+            "\nChosen (fewest solver iterations per simulated second meeting every \
+             criterion): **{}**.\n",
+            self.chosen.as_deref().unwrap_or("none")
+        ));
+        s.push_str(&self.rule_set_table());
+        s
+    }
+
+    /// Per rule set: passed (P) or not, and falls, under each setting that vetted it.
+    fn rule_set_table(&self) -> String {
+        let vetted: Vec<&SettingResult> = std::iter::once(&self.reference)
+            .chain(&self.candidates)
+            .filter(|r| r.frozen.is_some() || r.learning.is_some())
+            .collect();
+        let Some(first) = vetted.first() else {
+            return String::new();
+        };
+        let seeds: Vec<u64> = first
+            .frozen
+            .iter()
+            .chain(&first.learning)
+            .flatten()
+            .map(|t| t.seed)
+            .collect::<std::collections::BTreeSet<_>>()
+            .into_iter()
+            .collect();
+        let mut s = String::from(
+            "\nPer rule set: frozen / learning, `P` passed, then falls (`goal` when it \
+             reached the goal without passing).\n\n| setting |",
+        );
+        for seed in &seeds {
+            s.push_str(&format!(" seed {seed} |"));
+        }
+        s.push_str("\n|---|");
+        s.push_str(&"---|".repeat(seeds.len()));
+        s.push('\n');
+        let cell = |runs: &Option<Vec<RuleSetRun>>, seed: u64| -> String {
+            runs.as_ref()
+                .and_then(|r| r.iter().find(|t| t.seed == seed))
+                .map_or("—".into(), |t| {
+                    if t.passed {
+                        "P 0".into()
+                    } else if t.reached_goal {
+                        format!("goal {}", t.falls)
+                    } else {
+                        t.falls.to_string()
+                    }
+                })
+        };
+        for r in vetted {
+            s.push_str(&format!("| {} |", r.label));
+            for &seed in &seeds {
+                s.push_str(&format!(
+                    " {} / {} |",
+                    cell(&r.frozen, seed),
+                    cell(&r.learning, seed)
+                ));
+            }
+            s.push('\n');
+        }
+        s
+    }
+}
