@@ -12,6 +12,7 @@
 //! within tolerance of its target and the body has come to rest, or when a time limit
 //! passes. Nothing here reads a clock or a global RNG: the same inputs give a bit-identical
 //! trajectory.
+use std::collections::HashMap;
 use std::path::Path;
 
 use rand::RngCore;
@@ -49,6 +50,33 @@ pub struct PhysicsModel {
     stance: (Command, Pose),
     /// What the last executed command did (diagnostics for vetting).
     last: CommandOutcome,
+    /// Where the present world was placed, while it is exactly the settled world of
+    /// that placement (after a reset or a set-back; `None` once a move has stood).
+    placed: Option<(Command, Pose)>,
+    /// Falls from a freshly settled placement, by (placement, command): see
+    /// [`Body::execute`].
+    falls: HashMap<FallKey, Fall>,
+}
+
+/// A placement (command, pose bits) and the command executed from it.
+type FallKey = (Command, [u64; 3], Command);
+
+/// A fall from a freshly settled placement and the set-back that followed: everything
+/// `execute` reports, and the physics steps both took.
+#[derive(Clone, Debug)]
+struct Fall {
+    observation: Observation,
+    outcome: CommandOutcome,
+    steps: u64,
+}
+
+fn fall_key(placed: &(Command, Pose), command: &Command) -> FallKey {
+    let p = placed.1;
+    (
+        placed.0,
+        [p.x.to_bits(), p.y.to_bits(), p.theta.to_bits()],
+        *command,
+    )
 }
 
 /// What one executed command did to the physics model, beyond its [`Observation`].
@@ -152,6 +180,8 @@ impl PhysicsModel {
             steps: 0,
             stance: (Command::STANDING, Pose::default()),
             last: CommandOutcome::default(),
+            placed: None,
+            falls: HashMap::new(),
         };
         model.place(&Command::STANDING, Pose::default())?;
         Ok(model)
@@ -202,6 +232,7 @@ impl PhysicsModel {
     /// (the stability cross-check looks at it). [`last_outcome`](Self::last_outcome)
     /// tells what happened; `restored` there says whether `execute` would set it back.
     pub fn move_to(&mut self, command: &Command) -> Result<Observation, PhysicsError> {
+        self.placed = None;
         let t0 = self.steps;
         self.run(command_radians(command), true, 0, true)?;
         let o = self.observe();
@@ -227,6 +258,7 @@ impl PhysicsModel {
     /// Advance the simulation by `n` raw steps, motor targets unchanged (benchmarks,
     /// diagnostics).
     pub fn step_raw(&mut self, n: usize) {
+        self.placed = None;
         for _ in 0..n {
             self.step_once();
         }
@@ -476,6 +508,7 @@ impl Body for PhysicsModel {
         let o = self.settle_at(command, pose)?;
         self.stance = (*command, o.pose.unwrap_or(pose));
         self.last = CommandOutcome::default();
+        self.placed = Some((*command, pose));
         Ok(o)
     }
 
@@ -487,23 +520,48 @@ impl Body for PhysicsModel {
     /// does not move and the legs return to the previous configuration"), so the
     /// classifier system sees a fall the same way on both models; without it a tipped
     /// OCT1-b lies on its lifted legs and no later command can right it.
+    ///
+    /// A set-back leaves exactly the world the same placement left before (every
+    /// placement builds a fresh world, and the simulation is deterministic), so the same
+    /// command from it falls exactly as before. Such a repeat is replayed from a record
+    /// of the first, step count included, instead of simulated again: a frozen rule set
+    /// that falls keeps choosing the same move, and one 500-command trial simulated the
+    /// same fall hundreds of times. The outputs are bit-identical either way (tested).
     fn execute(
         &mut self,
         command: &Command,
         _rng: &mut dyn RngCore,
     ) -> Result<Observation, Self::Error> {
+        let key = self.placed.map(|p| fall_key(&p, command));
+        if let Some(fall) = key.and_then(|k| self.falls.get(&k)) {
+            self.steps += fall.steps;
+            self.last = fall.outcome;
+            return Ok(fall.observation.clone());
+        }
+        let t0 = self.steps;
         let o = self.move_to(command)?;
         if o.stable {
             self.stance = (*command, o.pose.unwrap_or_default());
+            self.placed = None;
             return Ok(o);
         }
         let (before, at) = self.stance;
         let back = self.settle_at(&before, at)?;
-        Ok(Observation {
+        self.placed = Some((before, at));
+        let observation = Observation {
             stable: false,
             margin: o.margin,
             ..back
-        })
+        };
+        if let Some(k) = key {
+            let fall = Fall {
+                observation: observation.clone(),
+                outcome: self.last,
+                steps: self.steps - t0,
+            };
+            self.falls.insert(k, fall);
+        }
+        Ok(observation)
     }
 }
 

@@ -420,3 +420,33 @@ fn a_move_ends_after_the_body_has_rested_for_the_window() {
     // At rest means at rest: waiting longer does not move the robot.
     assert!((x_long - x_short).abs() < 1e-4, "{x_short} vs {x_long}");
 }
+
+/// The same fall from the same set-back stance is replayed, not simulated again: the
+/// replay must report exactly what simulating it reports, step count included.
+#[test]
+fn a_repeated_fall_from_a_set_back_stance_reports_what_simulating_it_does() {
+    let fall = cmd("11113333"); // every right leg lifted: tips to the right
+    let mut replayed = model();
+    replayed.reset(&Command::STANDING, Pose::default()).unwrap();
+    let first = replayed.execute(&fall, &mut rng()).unwrap();
+    assert!(!first.stable && replayed.last_outcome().fell);
+    let t1 = replayed.sim_time();
+    let again = replayed.execute(&fall, &mut rng()).unwrap();
+    let t2 = replayed.sim_time();
+    // A second model, its second fall simulated: a set-back stance differs from the
+    // reset's placement, so fall once, then a different fall, then this one.
+    let mut simulated = model();
+    simulated.reset(&Command::STANDING, Pose::default()).unwrap();
+    simulated.execute(&fall, &mut rng()).unwrap();
+    assert_eq!(simulated.sim_time(), t1);
+    let other = cmd("33331111");
+    simulated.execute(&other, &mut rng()).unwrap();
+    let before = simulated.steps_taken();
+    let fresh = simulated.execute(&fall, &mut rng()).unwrap();
+    assert_eq!(again, fresh);
+    assert_eq!(replayed.last_outcome(), simulated.last_outcome());
+    assert_eq!(
+        ((t2 - t1) / PhysicsParams::default().dt).round() as u64,
+        simulated.steps_taken() - before
+    );
+}
