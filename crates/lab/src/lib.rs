@@ -1,7 +1,7 @@
 //! The lab: what a researcher runs. Rule-set files, learning, trials, vetting on
 //! physics, calibration of the boat, the perturbed family, cross-checks, experiment files,
-//! sweeps and comparisons, deploy, provenance (hashes) and the one place that writes
-//! files.
+//! sweeps and comparisons, deploy, hand-written walks, provenance (hashes) and the one
+//! place that writes files.
 
 pub mod calibration;
 pub mod crosscheck;
@@ -18,6 +18,7 @@ pub mod provenance;
 pub mod ruleset;
 pub mod trial;
 pub mod vetting;
+pub mod walk;
 
 // The entry points a command calls; the modules stay public for the rest.
 pub use calibration::{BoatParamsFile, Calibration};
