@@ -13,6 +13,9 @@ use gaitlab_lab::gait_file;
 /// Prints `step,command,F,M,dv,dtheta,x,y,theta,stable`: F and M in the paper's force
 /// units, dv in cm and dtheta in degrees (eqs 21-22), x and y in metres, theta in
 /// radians, stable 0/1. Row 0 is the starting configuration at the origin, heading 0.
+///
+/// `gaitlab walk` runs the same file on the physics model, or with `--body boat` on this
+/// boat, with the columns both bodies share (pose, stability, feet, margin).
 #[derive(Args, Debug)]
 pub struct BoatArgs {
     /// File with one command per line (8 leg codes 1-4 in leg order

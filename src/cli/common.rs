@@ -49,7 +49,7 @@ impl From<TurnArg> for TurnConvention {
     }
 }
 
-/// `--body` of `virtual-robot`.
+/// `--body` of `virtual-robot` and `walk`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum BodyArg {
     Boat,
@@ -74,10 +74,16 @@ impl From<PlacementArg> for Placement {
 
 /// The long help of `--set`: every known name with its meaning.
 pub fn set_help() -> String {
-    let mut s = String::from(
+    set_help_with(
         "Override a model parameter without editing the URDF, NAME=VALUE; repeatable. The \
          values used are recorded in every report. Names:",
-    );
+    )
+}
+
+/// `intro`, then every name `--set` knows with its meaning (for a command whose `--set`
+/// needs other words, such as `walk`, which writes no report).
+pub fn set_help_with(intro: &str) -> String {
+    let mut s = String::from(intro);
     for (name, meaning) in overrides::KNOWN {
         s.push_str(&format!("\n  {name:<10} {meaning}"));
     }

@@ -26,6 +26,7 @@ mod stability;
 mod trial;
 mod vet;
 mod virtual_robot;
+mod walk;
 
 /// Emergent gaits for the eight-legged OCT1-b: a learning classifier system (Svinin,
 /// Yamada & Ueda 2001) learns to walk toward a light on the paper's "virtual boat" model.
@@ -40,6 +41,7 @@ pub struct Cli {
 #[derive(Subcommand, Debug)]
 enum Cmd {
     Boat(boat::BoatArgs),
+    Walk(walk::WalkArgs),
     Stability(stability::StabilityArgs),
     Learn(learn::LearnArgs),
     Trial(trial::TrialArgs),
@@ -54,6 +56,7 @@ enum Cmd {
 pub fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Cmd::Boat(a) => boat::run(a)?,
+        Cmd::Walk(a) => walk::run(a)?,
         Cmd::Stability(a) => stability::run(a)?,
         Cmd::Learn(a) => learn::run(a)?,
         Cmd::Trial(a) => trial::run(a)?,
