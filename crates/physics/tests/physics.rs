@@ -450,3 +450,29 @@ fn a_repeated_fall_from_a_set_back_stance_reports_what_simulating_it_does() {
         simulated.steps_taken() - before
     );
 }
+
+/// Seed 4's move `41423132 → 42124224` leans (about 0.09 rad at 0.3 s, near
+/// `fall_tilt`; past it at coarser settings) and rocks back onto its feet: the move ends
+/// once the robot is at rest again, upright, and it is no fall. (A one-step rest test
+/// that also accepted "still and tilted" could end it at the lean and score a fall.)
+#[test]
+fn a_lean_the_robot_recovers_from_is_not_a_fall() {
+    let run = |max_command_time: f64| {
+        let params = PhysicsParams {
+            max_command_time,
+            ..PhysicsParams::default()
+        };
+        let mut m =
+            PhysicsModel::new(&RobotSpec::oct1b(), OCT1B_URDF, EMBEDDED_URDF_LABEL, params).unwrap();
+        m.reset(&cmd("41423132"), Pose::default()).unwrap();
+        let o = m.move_to(&cmd("42124224")).unwrap();
+        (o.stable, m.last_outcome())
+    };
+    // Cut off at 0.3 s, the body is leaning.
+    let (_, lean) = run(0.3);
+    assert!(lean.tilt > 0.05, "{lean:?}");
+    let (stable, out) = run(1.0);
+    assert!(stable && !out.fell, "{out:?}");
+    assert!(out.tilt < 0.02, "ends level: {out:?}");
+    assert!(out.duration > 0.4, "{out:?}");
+}

@@ -13,7 +13,13 @@ pub const SCHEMA: &str = "gaitlab.vetting/1";
 pub const VERDICT_RULE: &str = "a trial passes when the robot reaches the goal within the \
 task's max_steps commands and no command ends in a fall (a configuration the physics model \
 finds statically unstable: tipped over, fewer than three feet in contact, or the centre of \
-mass outside their support polygon); the rule set passes when every trial passes";
+mass outside their support polygon); the rule set passes when every trial passes. A command \
+ends when every joint is within physics.joint_tolerance of its target and the body has stayed \
+at rest (below physics.settle_linear_speed and settle_angular_speed) for physics.rest_window, \
+or after physics.max_command_time. The robot has tipped over when, at the end of the command, \
+its body touches the ground or is tilted more than physics.fall_tilt, or when it tilted more \
+than physics.fall_stop_tilt at any time (which ends the command): a lean it recovers from is \
+no fall";
 
 /// How rule sets are vetted (the `[vet]` table of an experiment file).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
