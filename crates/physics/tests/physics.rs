@@ -436,7 +436,9 @@ fn a_repeated_fall_from_a_set_back_stance_reports_what_simulating_it_does() {
     // A second model, its second fall simulated: a set-back stance differs from the
     // reset's placement, so fall once, then a different fall, then this one.
     let mut simulated = model();
-    simulated.reset(&Command::STANDING, Pose::default()).unwrap();
+    simulated
+        .reset(&Command::STANDING, Pose::default())
+        .unwrap();
     simulated.execute(&fall, &mut rng()).unwrap();
     assert_eq!(simulated.sim_time(), t1);
     let other = cmd("33331111");
@@ -462,8 +464,8 @@ fn a_lean_the_robot_recovers_from_is_not_a_fall() {
             max_command_time,
             ..PhysicsParams::default()
         };
-        let mut m =
-            PhysicsModel::new(&RobotSpec::oct1b(), OCT1B_URDF, EMBEDDED_URDF_LABEL, params).unwrap();
+        let mut m = PhysicsModel::new(&RobotSpec::oct1b(), OCT1B_URDF, EMBEDDED_URDF_LABEL, params)
+            .unwrap();
         m.reset(&cmd("41423132"), Pose::default()).unwrap();
         let o = m.move_to(&cmd("42124224")).unwrap();
         (o.stable, m.last_outcome())

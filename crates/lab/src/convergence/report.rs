@@ -306,3 +306,109 @@ impl Study {
         s
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use gaitlab_physics::JointModel;
+
+    fn setting(dt: f64, iterations: usize) -> Setting {
+        Setting {
+            dt,
+            solver_iterations: iterations,
+            pgs_iterations: 8,
+            joints: JointModel::Multibody,
+        }
+    }
+
+    fn measured(dt: f64, iterations: usize, stable: &[bool], moves: &[Move]) -> Measured {
+        Measured {
+            setting: setting(dt, iterations),
+            example_1: Example1 {
+                forward_cm: 7.5,
+                sideways_mm: 0.1,
+                rotation_deg: 0.01,
+                stable: true,
+            },
+            standing: Standing {
+                stable: stable.to_vec(),
+                simulated_s: 1.0,
+                steps: 10,
+                busy_s: 0.1,
+            },
+            moves: moves.to_vec(),
+            frozen: None,
+            learning: None,
+        }
+    }
+
+    fn commands(n: usize) -> Vec<Command> {
+        (0..n).filter_map(Command::from_index).collect()
+    }
+
+    #[test]
+    fn agreement_and_move_rms_are_measured_against_the_reference() {
+        let r = measured(
+            0.001,
+            8,
+            &[true, true, false, false],
+            &[(1.0, 0.0, 0.0, false); 2],
+        );
+        let m = measured(
+            0.002,
+            4,
+            &[true, false, false, false],
+            &[(1.3, 0.0, 1.0, false), (0.7, 0.0, -1.0, false)],
+        );
+        let c = compare(&m, &r, &commands(4), &Criteria::default());
+        assert_eq!(c.standing_agreement, 0.75);
+        assert_eq!(c.standing_disagreements, vec![commands(4)[1].to_string()]);
+        assert!((c.move_rms.forward_cm - 0.3).abs() < 1e-12);
+        assert_eq!(c.move_rms.rotation_deg, 1.0);
+        assert!(c.checks.example_1 && !c.checks.standing && !c.checks.moves);
+        assert_eq!(c.checks.frozen_verdicts, None);
+        assert!(!c.checks.all());
+    }
+
+    #[test]
+    fn example_1_must_be_symmetric_within_the_criteria() {
+        let r = measured(0.001, 8, &[true], &[]);
+        let mut m = measured(0.002, 4, &[true], &[]);
+        let criteria = Criteria::default();
+        assert!(compare(&m, &r, &commands(1), &criteria).checks.example_1);
+        m.example_1.sideways_mm = -0.6;
+        assert!(!compare(&m, &r, &commands(1), &criteria).checks.example_1);
+        m.example_1.sideways_mm = 0.0;
+        m.example_1.rotation_deg = 0.06;
+        assert!(!compare(&m, &r, &commands(1), &criteria).checks.example_1);
+    }
+
+    #[test]
+    fn the_cheapest_setting_meeting_every_criterion_is_chosen() {
+        let run = |passed: bool| RuleSetRun {
+            seed: 1,
+            passed,
+            reached_goal: passed,
+            falls: 0,
+            steps: 10,
+            simulated_s: 1.0,
+        };
+        let mut r = measured(0.001, 8, &[true], &[]);
+        r.frozen = Some(vec![run(true)]);
+        let with = |dt: f64, it: usize, frozen: Option<bool>| {
+            let mut m = measured(dt, it, &[true], &[]);
+            m.frozen = frozen.map(|p| vec![run(p)]);
+            compare(&m, &r, &commands(1), &Criteria::default())
+        };
+        // 10 ms 1 iteration: cheapest but its frozen verdict differs; 5 ms 4 iterations
+        // (800/s) beats 2 ms 2 iterations (1000/s); unvetted settings are not chosen.
+        let candidates = vec![
+            with(0.01, 1, Some(false)),
+            with(0.002, 2, Some(true)),
+            with(0.005, 4, Some(true)),
+            with(0.01, 2, None),
+        ];
+        assert_eq!(choose(&candidates).unwrap().label, "multibody 5 ms 4×8");
+        assert!(choose(&candidates[..1]).is_none());
+    }
+}
