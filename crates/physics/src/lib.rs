@@ -9,6 +9,7 @@
 //! way: model -> world, urdf_prep, overrides -> params, error.
 
 pub mod error;
+pub mod mjcf;
 pub mod model;
 pub mod overrides;
 pub mod params;
