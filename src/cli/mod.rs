@@ -21,6 +21,7 @@ mod common;
 mod converge;
 mod deploy;
 mod experiment;
+mod export_mjcf;
 mod learn;
 mod progress;
 mod stability;
@@ -52,6 +53,7 @@ enum Cmd {
     Experiment(experiment::ExperimentArgs),
     Calibrate(calibrate::CalibrateArgs),
     Converge(converge::ConvergeArgs),
+    ExportMjcf(export_mjcf::ExportMjcfArgs),
 }
 
 /// Run the command; its exit status when it ran (`vet` fails with 2).
@@ -68,6 +70,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Cmd::Experiment(a) => experiment::run(a)?,
         Cmd::Calibrate(a) => calibrate::run(a)?,
         Cmd::Converge(a) => converge::run(a)?,
+        Cmd::ExportMjcf(a) => export_mjcf::run(a)?,
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -1,7 +1,7 @@
 //! The lab: what a researcher runs. Rule-set files, learning, trials, vetting on
-//! physics, calibration of the boat, the perturbed family, cross-checks, experiment files,
-//! sweeps and comparisons, deploy, hand-written walks, provenance (hashes) and the one
-//! place that writes files.
+//! physics, calibration of the boat, the perturbed family, cross-checks (and the MJCF
+//! export for a second engine), experiment files, sweeps and comparisons, deploy,
+//! hand-written walks, provenance (hashes) and the one place that writes files.
 
 pub mod calibration;
 pub mod convergence;
@@ -13,6 +13,7 @@ pub mod files;
 pub mod gait_file;
 pub mod inputs;
 pub mod learning;
+pub mod mjcf_export;
 pub mod outputs;
 pub mod parallel;
 pub mod provenance;

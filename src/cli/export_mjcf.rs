@@ -1,0 +1,53 @@
+//! `gaitlab export-mjcf`: the robot the physics model simulates, as MuJoCo MJCF, for
+//! cross-model checks with a second engine; written by the lab, or printed.
+
+use std::io::Write as _;
+use std::path::PathBuf;
+
+use anyhow::Result;
+use clap::Args;
+
+use super::common::set_help;
+use gaitlab_lab::mjcf_export::{self, MjcfRequest};
+
+/// Write the robot as MuJoCo MJCF: a free-floating body on a ground plane with the
+/// physics model's friction, the 16 servos as position actuators with the physics
+/// model's gains, the URDF's effort caps, joint limits, masses and inertias, and the
+/// --set values applied. The file's header comment records the URDF, the gaitlab
+/// version and the overrides, and says how to drive the servos (docs/physics.md, "A
+/// second engine: MuJoCo"). The project's own physics stays rapier.
+#[derive(Args, Debug)]
+pub struct ExportMjcfArgs {
+    /// Robot description [default: the embedded models/oct1b.urdf].
+    #[arg(long, value_name = "FILE")]
+    pub urdf: Option<PathBuf>,
+    /// Override a model parameter, NAME=VALUE, repeatable: the robot (body_mass,
+    /// leg_scale, effort, velocity) or the physics (friction, kp, kd).
+    #[arg(long = "set", value_name = "NAME=VALUE", long_help = set_help())]
+    pub set: Vec<String>,
+    /// TOML file of physics parameters (any subset of the `[physics]` table of an
+    /// experiment file); dt becomes the MJCF time step, ground_friction, motor_stiffness
+    /// and motor_damping the friction and servo gains [default: built-in].
+    #[arg(long, value_name = "FILE")]
+    pub physics: Option<PathBuf>,
+    /// The MJCF file to write (atomically) [default: print it to standard output].
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+}
+
+pub fn run(a: ExportMjcfArgs) -> Result<()> {
+    let done = mjcf_export::export_mjcf(&MjcfRequest {
+        urdf: a.urdf.as_deref(),
+        set: &a.set,
+        physics: a.physics.as_deref(),
+        out: a.out.as_deref(),
+    })?;
+    match &done.written {
+        Some(path) => say!("{} as MJCF in {}", done.urdf_label, path.display()),
+        None => {
+            // A closed pipe (`gaitlab export-mjcf | head`) is not an error.
+            let _ = std::io::stdout().lock().write_all(done.xml.as_bytes());
+        }
+    }
+    Ok(())
+}
