@@ -26,8 +26,8 @@ use serde_json::{json, Value};
 /// MuJoCo's integration step is at most this, s. Its servos' force clamp is explicit:
 /// at the physics model's 10 ms a saturated servo overshoots its target within one step
 /// and the joints chatter (Example 1 then moves the body 4.5 cm and lifts it 3.5 cm).
-/// Example 1 converges as the step shrinks: 7.55, 7.69, 7.74, 7.76 cm at 250, 125, 62.5
-/// and 31 µs. 62.5 µs is within 0.3 % of the finest and takes 0.3 s.
+/// Example 1 converges as the step shrinks: 7.55, 7.71, 7.74, 7.77 cm at 250, 125, 62.5
+/// and 31 µs. 62.5 µs is within 0.4 % of the finest and takes 0.3 s.
 const MUJOCO_MAX_STEP: f64 = 6.25e-5;
 
 /// Standing height: the two engines' bodies may differ by this much, m. Measured: MuJoCo
@@ -37,9 +37,9 @@ const MUJOCO_MAX_STEP: f64 = 6.25e-5;
 const HEIGHT_TOLERANCE: f64 = 0.0015;
 
 /// Example 1's forward displacement: relative difference allowed. Converged, the engines
-/// differ by 2 % (MuJoCo 7.76 cm, rapier 7.60–7.64 cm at 1 ms or less); at the default
-/// physics by 2.3 %. rapier alone moves 7.00–7.65 cm over the settings a convergence
-/// study might pick (7.24 cm at 5 ms with 4 × 8 sweeps, 7.50 at 2 ms): 8 % passes every
+/// differ by 2 % (MuJoCo 7.77 cm, rapier 7.59–7.63 cm at 1 ms or less); at the default
+/// physics by 2.1 %. rapier alone moves 7.00–7.66 cm over the settings a convergence
+/// study might pick (7.23 cm at 5 ms with 4 × 8 sweeps, 7.50 at 2 ms): 8 % passes every
 /// one tried but 10 ms with 4 × 8 sweeps (10.6 %), where rapier is 8 % short of its own
 /// converged value and the check should fail. (Friction, gains and masses barely move
 /// this figure: the unit tests in mjcf.rs check those values exactly, and the test
@@ -49,7 +49,7 @@ const FORWARD_TOLERANCE: f64 = 0.08;
 /// Example 1 is mirror-symmetric (left and right legs do the same): MuJoCo must keep it
 /// straight, to these bounds (m sideways, rad of turn); it keeps it to 1e-15. A wrong
 /// axis or frame on one side of the export would break that. (rapier
-/// drifts 8.9 mm and 0.006 rad at the default settings, and 0.02 mm at 2 ms, 4 × 8.)
+/// drifts 8.8 mm and 0.006 rad at the default settings, and 0.02 mm at 2 ms, 4 × 8.)
 const SIDEWAYS_TOLERANCE: f64 = 0.001;
 const YAW_TOLERANCE: f64 = 0.002;
 
@@ -144,6 +144,7 @@ fn mujoco(python: &Path, dir: &Path, params: &PhysicsParams) -> Value {
         "settle": {
             "min_settle_time": params.min_settle_time,
             "max_command_time": params.max_command_time,
+            "rest_window": params.rest_window,
             "joint_tolerance": params.joint_tolerance,
             "settle_linear_speed": params.settle_linear_speed,
             "settle_angular_speed": params.settle_angular_speed,

@@ -10,16 +10,17 @@ the rest thresholds have one source, the Rust code) gives:
   standing     the 16 joint targets of 11111111, rad, sensor order (= actuator order)
   goal         the 16 targets of the move to check (Example 1: 22222222), rad
   velocity     the 16 joint velocity limits, rad/s
-  settle       min_settle_time, max_command_time (s), joint_tolerance (rad),
-               settle_linear_speed (m/s), settle_angular_speed (rad/s), fall_tilt,
-               fall_stop_tilt (rad), contact_distance (m): PhysicsParams
+  settle       min_settle_time, max_command_time, rest_window (s), joint_tolerance
+               (rad), settle_linear_speed (m/s), settle_angular_speed (rad/s),
+               fall_tilt, fall_stop_tilt (rad), contact_distance (m): PhysicsParams
   feet         names of the bodies whose origins are the foot sphere centres
 
 The procedure is PhysicsModel's (crates/physics/src/model.rs): place the robot with its
 joints at the standing angles and its lowest geom on the ground, hold it at least
 min_settle_time and until at rest; then ramp every joint's target from its measured angle
 toward the goal at its velocity limit (velocity target = the ramp speed), and step until
-every joint is within tolerance and the body is still, or max_command_time. The time step
+every joint is within tolerance and the body has been still for rest_window, or
+max_command_time (or, in a move, until the body tilts past fall_stop_tilt). The time step
 and the servo gains are read from the model itself.
 """
 
@@ -74,7 +75,7 @@ class Robot:
         self.robot_geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] != 0]
         self.ground = [g for g in range(m.ngeom) if m.geom_bodyid[g] == 0]
         self.root_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] == self.root}
-        self.steps = 0
+        self.passed_fall_stop = False
 
     # What the physics model reads back.
     def measured(self):
@@ -97,17 +98,24 @@ class Robot:
         return False
 
     def fallen(self):
-        return self.body_touches_ground() or self.tilt() > self.s["fall_tilt"]
+        """Where the move ended: body on the ground, tilted past fall_tilt, or it passed
+        fall_stop_tilt on the way."""
+        return (
+            self.passed_fall_stop
+            or self.body_touches_ground()
+            or self.tilt() > self.s["fall_tilt"]
+        )
 
-    def settled(self, goal):
-        # Free joint: qvel[0:3] is the root's linear velocity (its origin is its centre
-        # of mass), qvel[3:6] its angular velocity; only the norms matter.
+    def still(self):
+        """The body is still this step. Free joint: qvel[0:3] is the root's linear velocity
+        (its origin is its centre of mass), qvel[3:6] its angular velocity; only the
+        norms matter."""
         v = np.linalg.norm(self.d.qvel[0:3])
         w = np.linalg.norm(self.d.qvel[3:6])
-        if v >= self.s["settle_linear_speed"] or w >= self.s["settle_angular_speed"]:
-            return False
-        at = np.all(np.abs(self.measured() - goal) <= self.s["joint_tolerance"])
-        return bool(at) or self.fallen()
+        return v < self.s["settle_linear_speed"] and w < self.s["settle_angular_speed"]
+
+    def on_target(self, goal):
+        return bool(np.all(np.abs(self.measured() - goal) <= self.s["joint_tolerance"]))
 
     def lowest_point(self):
         """Lowest z of the robot's geoms (spheres, capsules, boxes, cylinders, exactly)."""
@@ -142,7 +150,7 @@ class Robot:
         d.qpos[2] = -self.lowest_point()
         d.ctrl[:] = q
         mujoco.mj_forward(m, d)
-        self.steps = 0
+        self.passed_fall_stop = False
 
     def run(self, goal, ramp, min_steps, stop_on_fall):
         """PhysicsModel::run: the servo ramp, then hold until at rest or the time limit."""
@@ -150,8 +158,13 @@ class Robot:
         speed = np.asarray(self.plan["velocity"], dtype=float)
         dt = self.dt
         max_steps = math.ceil(self.s["max_command_time"] / dt)
+        # The body must stay still this many steps in a row (a rocking body is still
+        # for an instant at each turning point).
+        rest_steps = max(1, math.ceil(self.s["rest_window"] / dt - 1e-9))
         target = self.measured() if ramp else goal.copy()
         settled = False
+        self.passed_fall_stop = False
+        still_for = 0
         for n in range(1, max_steps + 1):
             d_ = goal - target
             done = np.abs(d_) <= speed * dt
@@ -160,10 +173,12 @@ class Robot:
             ramping = not bool(np.all(done))
             self.d.ctrl[:] = target + self.kd_over_kp * vel
             mujoco.mj_step(self.m, self.d)
-            self.steps += 1
             if stop_on_fall and self.tilt() > self.s["fall_stop_tilt"]:
+                self.passed_fall_stop = True
                 break
-            if not ramping and n >= min_steps and self.settled(goal):
+            still_for = still_for + 1 if self.still() else 0
+            rested = still_for >= rest_steps and self.on_target(goal)
+            if not ramping and n >= min_steps and rested:
                 settled = True
                 break
         if not np.all(np.isfinite(self.d.qpos)):
