@@ -32,7 +32,8 @@
 //! of a step, so a servo saturated at 10 ms overshoots its target within the step and the
 //! joints chatter, where rapier bounds the motor impulse inside its velocity solve
 //! (docs/physics.md, "A second engine: MuJoCo"). Not exported: rapier's solver settings
-//! (`solver_iterations`, `pgs_iterations`, `prediction_distance`) and the model's rest and
+//! (`solver_iterations`, `pgs_iterations`, `prediction_distance`, the `joints`
+//! formulation: MJCF joints are exact, as the multibody's are) and the model's rest and
 //! fall thresholds, which belong to the driver; URDF `<dynamics>` and `<mimic>`, which the
 //! rapier loader ignores too; visuals.
 
