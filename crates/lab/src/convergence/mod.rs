@@ -12,7 +12,7 @@ pub mod file;
 pub mod measure;
 pub mod report;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use serde::Serialize;
 
@@ -42,13 +42,17 @@ pub enum ConvergenceError {
     File(#[from] StudyFileError),
     #[error("rule sets: {0}")]
     Experiment(#[from] ExperimentError),
+    // Boxed: the errors are large, and a study returns them through many frames.
     #[error("{setting}: {source}")]
     Physics {
         setting: String,
-        source: PhysicsError,
+        source: Box<PhysicsError>,
     },
     #[error("{setting}: {source}")]
-    Vet { setting: String, source: VetError },
+    Vet {
+        setting: String,
+        source: Box<VetError>,
+    },
     #[error("encoding a rule set: {0}")]
     Encode(String),
     #[error(transparent)]
@@ -139,7 +143,7 @@ pub fn run_and_write(
 /// Learn the rule sets of the experiment file at `path` (its seeds, episodes and
 /// learning parameters), without writing anything.
 fn learn_rule_sets(
-    path: &PathBuf,
+    path: &Path,
     robot: &RobotSpec,
 ) -> Result<Vec<(RuleSetFile, String)>, ConvergenceError> {
     let exp = ExperimentFile::load(path)?;
@@ -187,7 +191,7 @@ fn measure_setting(
     };
     let err = |source| ConvergenceError::Physics {
         setting: label.clone(),
-        source,
+        source: Box::new(source),
     };
     let example_1 = example_1(&target).map_err(err)?;
     (progress.on_phase)(&format!("{label}: from standing"), commands.len() as u64);
@@ -243,7 +247,7 @@ fn vet_setting(
         let runs = vet_rule_sets(&target, rule_sets, mode, progress.on_unit).map_err(|source| {
             ConvergenceError::Vet {
                 setting: label.clone(),
-                source,
+                source: Box::new(source),
             }
         })?;
         *slot = Some(runs);
