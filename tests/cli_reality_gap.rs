@@ -301,7 +301,11 @@ fn the_shipped_experiment_files_load_and_say_what_they_run() {
     let mut n = 0;
     for entry in std::fs::read_dir(&dir).unwrap() {
         let p = entry.unwrap().path();
-        if p.extension().is_some_and(|e| e == "toml") {
+        // The convergence studies are `gaitlab converge` files, not experiments.
+        let study = p
+            .file_name()
+            .is_some_and(|n| n.to_string_lossy().starts_with("convergence"));
+        if p.extension().is_some_and(|e| e == "toml") && !study {
             ExperimentFile::load(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
             n += 1;
         }

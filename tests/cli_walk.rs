@@ -123,8 +123,9 @@ fn a_fall_on_physics_is_marked_and_the_robot_walks_on_from_the_set_back_stance()
         );
     }
     assert!((num(&r[1], "height") - num(&r[0], "height")).abs() < 0.005);
-    // The fall is simulated until the robot tipped: a longer move than Example 1's.
-    assert!(num(&r[1], "duration") > num(&r[2], "duration"), "{r:?}");
+    // The fall is simulated until the robot has tipped, not cut short: the legs lift at
+    // 5 rad/s and the body takes about a quarter of a second to tip past 0.35 rad.
+    assert!(num(&r[1], "duration") > 0.15, "{r:?}");
     // Then Example 1 from there.
     assert_eq!((r[2]["stable"].as_str(), r[2]["fell"].as_str()), ("1", "0"));
     assert!(num(&r[2], "x") - num(&r[1], "x") > 0.06, "{:?}", r[2]);

@@ -279,12 +279,13 @@ fn mujoco_agrees_with_rapier_at_the_default_physics() {
     compare(&PhysicsParams::default());
 }
 
-/// The finer setting of docs/physics.md's comparison.
+/// A finer rapier: the convergence study's reference.
 #[test]
 fn mujoco_agrees_with_rapier_at_a_fine_rapier_step() {
+    // The convergence study's reference (docs/physics.md, "Convergence").
     compare(&PhysicsParams {
-        dt: 0.002,
-        solver_iterations: 4,
+        dt: 0.001,
+        solver_iterations: 8,
         pgs_iterations: 8,
         ..PhysicsParams::default()
     });

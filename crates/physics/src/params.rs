@@ -27,26 +27,26 @@ impl JointModel {
 /// Parameters of the physics model. Every field has a default; a TOML table may give
 /// any subset of them.
 ///
-/// The step defaults (100 Hz, one solver iteration of four Gauss-Seidel sweeps) were
-/// chosen by profiling: the multibody mass matrix, rebuilt once per solver iteration, is
-/// more than half the cost of a step, so what counts is iterations per simulated second.
-/// Against a 200 Hz reference, 100 Hz changes the verdict of 13 of 2 000 commands placed
-/// statically and 28 executed from standing; 50 Hz, at half the cost, changes 45 and 29.
-/// Example 1 moves the body 7.57 cm at 100 Hz (7.25 at 50 Hz, 7.65 at 400 Hz), Example 2
-/// turns it −19.1° (−20.3°, −19.8°). So 100 Hz stays the default, and `dt = 0.02` is
-/// the documented fast setting (docs/physics.md).
+/// The step defaults (2 ms, four solver iterations of eight Gauss-Seidel sweeps,
+/// multibody joints) come from the convergence study (`gaitlab converge`,
+/// docs/physics.md "Convergence"): against a 1 ms, 8 × 8 reference it is the one
+/// setting that keeps the mirror-symmetric Example 1 straight (−0.02 mm sideways,
+/// −0.009°), agrees on 99.25 % of 2 000 from-standing verdicts and gives the same frozen
+/// and learning verdicts on the paper's ten rule sets. No setting met the per-move
+/// criterion (RMS ≤ 0.2 cm and 0.5°); this one comes nearest. The old default (10 ms,
+/// 1 × 4) turned Example 1 0.35° and moved it 8.8 mm sideways.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PhysicsParams {
-    /// Physics time step, s. Default 0.01 s (100 Hz); 0.02 s halves the cost of a trial
-    /// at some loss of fidelity in settling (see above).
+    /// Physics time step, s. Default 0.002 s (500 Hz); what coarser steps cost in
+    /// fidelity is tabled in docs/physics.md.
     pub dt: f64,
     /// Constraint solver iterations (substeps) per step, rapier's `num_solver_iterations`.
-    /// Default 1. Each one rebuilds the multibody's mass matrix.
+    /// Default 4. Each one rebuilds the multibody's mass matrix, most of a step's cost.
     pub solver_iterations: usize,
     /// Projected Gauss-Seidel sweeps within each solver iteration, rapier's
-    /// `num_internal_pgs_iterations`. Default 4: cheap, and with 1 the body never comes to
-    /// rest (it creeps at ~1 cm/s) and a symmetric gait drifts sideways.
+    /// `num_internal_pgs_iterations`. Default 8: cheap next to the iterations, and with
+    /// too few a symmetric move drifts sideways.
     pub pgs_iterations: usize,
     /// How the robot's joints are simulated: `multibody` (reduced coordinates, exact
     /// joints; the default) or `impulse` (each link a rigid body held by solver
@@ -58,7 +58,7 @@ pub struct PhysicsParams {
     pub ground_friction: f64,
     /// Position gain of the joint motors (ForceBased: an absolute gain), N·m/rad.
     /// Default 1000: a joint holds its target within 0.001 rad under the robot's weight,
-    /// and follows a 5 rad/s ramp one step behind (0.05 rad at 100 Hz).
+    /// and follows a 5 rad/s ramp one step behind (0.01 rad at 500 Hz).
     pub motor_stiffness: f64,
     /// Velocity gain of the joint motors, N·m·s/rad. Default 5.
     pub motor_damping: f64,
@@ -110,9 +110,9 @@ pub struct PhysicsParams {
 impl Default for PhysicsParams {
     fn default() -> Self {
         PhysicsParams {
-            dt: 0.01,
-            solver_iterations: 1,
-            pgs_iterations: 4,
+            dt: 0.002,
+            solver_iterations: 4,
+            pgs_iterations: 8,
             joints: JointModel::Multibody,
             ground_friction: 0.8,
             motor_stiffness: 1000.0,
