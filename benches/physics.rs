@@ -18,7 +18,7 @@
 //! - `vet/all_10_rule_sets`: the vetting part of `gaitlab experiment
 //!   experiments/paper.toml`: the 10 rule sets of seeds 1..=10 (learned in setup) vetted
 //!   with `parallel::parallel_map`, default vet settings, no file output. Printed: how
-//!   many passed.
+//!   many passed, and the wall time of one run outside the measured loop.
 
 use std::hint::black_box;
 use std::path::Path;
@@ -177,25 +177,32 @@ fn vetting(c: &mut Criterion) {
         ..VetSettings::default()
     };
 
-    // The first rule set whose trial runs the full 500 commands in both modes.
+    // The first rule set whose trial runs the full 500 commands in both modes, with the
+    // wall time of that one run of each (printed, outside the measured loops).
+    let timed = |rs: &(RuleSetFile, String), s: &VetSettings| {
+        let t = Instant::now();
+        let trial = vet_one(rs, &target, s).report.trials.remove(0);
+        (trial, t.elapsed().as_secs_f64())
+    };
     let (chosen, reports) = rule_sets
         .iter()
         .find_map(|rs| {
-            let a = vet_one(rs, &target, &learning).report.trials.remove(0);
-            if a.steps != max_steps {
+            let a = timed(rs, &learning);
+            if a.0.steps != max_steps {
                 return None;
             }
-            let b = vet_one(rs, &target, &frozen).report.trials.remove(0);
-            (b.steps == max_steps).then_some((rs, [a, b]))
+            let b = timed(rs, &frozen);
+            (b.0.steps == max_steps).then_some((rs, [a, b]))
         })
         .expect("a rule set of seeds 1..=10 that runs 500 commands on physics");
-    for (name, t) in ["trial_500_commands", "trial_500_commands_frozen"]
+    for (name, (t, wall)) in ["trial_500_commands", "trial_500_commands_frozen"]
         .iter()
         .zip(&reports)
     {
         assert!(!t.reached_goal && t.steps == max_steps);
         eprintln!(
-            "{name}: seed {}, {} commands, {:.2} s simulated, {} falls ({} tipped)",
+            "{name}: seed {}, {} commands, {:.2} s simulated, {} falls ({} tipped); \
+             one run {wall:.2} s wall",
             chosen.0.seed, t.steps, t.simulated_time_s, t.falls, t.tipped
         );
     }
@@ -217,8 +224,16 @@ fn vetting(c: &mut Criterion) {
             vet_one(rs, &target, &settings)
         })
     };
+    // One timed run outside criterion: at the converged step a sample takes minutes, so
+    // `cargo bench --bench physics -- 'physics/|trial_500'` skips the measured loop and
+    // this line still gives the figure (docs/physics.md, "Performance").
+    let t = Instant::now();
     let passed = vet_all().iter().filter(|v| v.report.verdict.passed).count();
-    eprintln!("all_10_rule_sets: {passed} of {} passed", rule_sets.len());
+    eprintln!(
+        "all_10_rule_sets: {passed} of {} passed; one run {:.2} s wall",
+        rule_sets.len(),
+        t.elapsed().as_secs_f64()
+    );
     group.throughput(Throughput::Elements(rule_sets.len() as u64));
     group.bench_function("all_10_rule_sets", |b| b.iter(|| black_box(vet_all())));
     group.finish();
