@@ -33,7 +33,7 @@ use gaitlab_core::body::{Body, Pose};
 use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_lab::experiment::{learn_all, ExperimentFile};
-use gaitlab_lab::learning::{summarize, LearningRun};
+use gaitlab_lab::learning::LearningRun;
 use gaitlab_lab::parallel::parallel_map;
 use gaitlab_lab::ruleset::RuleSetFile;
 use gaitlab_lab::vetting::{vet, PhysicsTarget, VetSettings, Vetting};
@@ -123,15 +123,8 @@ fn physics(c: &mut Criterion) {
 }
 
 /// A learned rule set as `gaitlab experiment` writes it: the file and its JSON text.
-fn rule_set(run: &LearningRun, exp: &ExperimentFile) -> (RuleSetFile, String) {
-    let file = RuleSetFile::new(
-        &run.system,
-        run.seed,
-        exp.episodes,
-        EMBEDDED_URDF_LABEL.into(),
-        run.params.clone(),
-        summarize(run.seed, &run.history, run.system.len()),
-    );
+fn rule_set(run: &LearningRun) -> (RuleSetFile, String) {
+    let file = RuleSetFile::from_run(run, EMBEDDED_URDF_LABEL);
     let text = file.to_json().expect("the rule set encodes");
     (file, text)
 }
@@ -158,7 +151,7 @@ fn vetting(c: &mut Criterion) {
     let robot = RobotSpec::oct1b();
     let rule_sets: Vec<(RuleSetFile, String)> = learn_all(&exp, &robot, &|| {})
         .iter()
-        .map(|run| rule_set(run, &exp))
+        .map(rule_set)
         .collect();
     let target = PhysicsTarget {
         urdf_xml: OCT1B_URDF,

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::files::{self, FileError, PlotWriteError};
-use crate::learning::{summarize, LearningRun, RunSummary};
+use crate::learning::{LearningRun, RunSummary};
 use crate::ruleset::{RuleSetError, RuleSetFile};
 use gaitlab_core::action::Command;
 use gaitlab_core::history::path;
@@ -78,15 +78,8 @@ pub fn write_run(
     trajectory_episodes: &[usize],
 ) -> Result<(RunSummary, RuleSetFile), OutputError> {
     let episodes = run.history.len();
-    let summary = summarize(run.seed, &run.history, run.system.len());
-    let file = RuleSetFile::new(
-        &run.system,
-        run.seed,
-        episodes,
-        urdf_label.to_string(),
-        run.params.clone(),
-        summary.clone(),
-    );
+    let file = RuleSetFile::from_run(run, urdf_label);
+    let summary = file.summary.clone();
     file.save(&dir.join("rules.json"))?;
     write_csv(&dir.join("history.csv"), &run.history)?;
     write_csv(&dir.join("steps.csv"), &run.steps)?;

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::files::{self, FileError};
-use crate::learning::{LearningParams, RunSummary};
+use crate::learning::{summarize, LearningParams, LearningRun, RunSummary};
 use gaitlab_lcs::classifier::{ClassifierSystem, Rule, SensorRanges};
 
 /// The schema identifier written into every rule set file.
@@ -73,6 +73,19 @@ impl RuleSetFile {
             next_id: system.next_id(),
             rules: system.rules(),
         }
+    }
+
+    /// The rule set a learning run ends with, its statistics summarized, the robot named
+    /// `urdf_label`.
+    pub fn from_run(run: &LearningRun, urdf_label: &str) -> Self {
+        Self::new(
+            &run.system,
+            run.seed,
+            run.history.len(),
+            urdf_label.to_string(),
+            run.params.clone(),
+            summarize(run.seed, &run.history, run.system.len()),
+        )
     }
 
     /// The URDF file the rule set was learned with, or `None` for the embedded model.

@@ -383,7 +383,7 @@ pub(crate) fn build_world(
         .colliders
         .insert_with_parent(ground_builder, ground_body, &mut pw.bodies);
 
-    match joints {
+    let (links, colliders, handles) = match joints {
         JointModel::Multibody => {
             // Self-contacts off: each coxa box sits flush against the body's side and each
             // femur against its coxa, so the links of a leg and the body touch at every
@@ -413,15 +413,7 @@ pub(crate) fn build_world(
                 link_ids[j] = id;
             }
             let handles = found.try_into().map_err(|_| 0usize)?;
-            let feet = layout.feet.map(|(l, c)| colliders[l][c]);
-            Ok(World {
-                pw,
-                ground,
-                links,
-                colliders,
-                feet,
-                joints: Joints::Multibody { handles, link_ids },
-            })
+            (links, colliders, Joints::Multibody { handles, link_ids })
         }
         JointModel::Impulse => {
             let handles = template.clone().insert_using_impulse_joints(
@@ -437,17 +429,18 @@ pub(crate) fn build_world(
             let handles = layout
                 .joints
                 .map(|info| handles.joints[info.urdf_joint].joint);
-            let feet = layout.feet.map(|(l, c)| colliders[l][c]);
-            Ok(World {
-                pw,
-                ground,
-                links,
-                colliders,
-                feet,
-                joints: Joints::Impulse { handles },
-            })
+            (links, colliders, Joints::Impulse { handles })
         }
-    }
+    };
+    let feet = layout.feet.map(|(l, c)| colliders[l][c]);
+    Ok(World {
+        pw,
+        ground,
+        links,
+        colliders,
+        feet,
+        joints: handles,
+    })
 }
 
 /// The rigid body and the colliders of every link, in link order.

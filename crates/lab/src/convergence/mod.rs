@@ -23,7 +23,6 @@ use crate::crosscheck::sample_commands;
 use crate::experiment::protocol::learn_all;
 use crate::experiment::{ExperimentError, ExperimentFile};
 use crate::files::{self, FileError};
-use crate::learning::summarize;
 use crate::outputs::{write_csv, write_json, OutputError};
 use crate::ruleset::RuleSetFile;
 use crate::vetting::{PhysicsTarget, VetError};
@@ -31,7 +30,7 @@ use gaitlab_core::action::Command;
 use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_lcs::episode::Mode;
-use gaitlab_physics::{Overrides, PhysicsError};
+use gaitlab_physics::{Overrides, PhysicsError, PhysicsParams};
 use measure::{design_moves, example_1, from_standing, vet_rule_sets};
 use report::{compare, Measured, SCHEMA};
 
@@ -93,31 +92,23 @@ pub fn run_and_write(
     };
     let commands = sample_commands(study.commands, study.seed);
     let mut timings = Vec::new();
-    let reference = measure_setting(
-        study,
-        &study.reference,
-        &robot,
-        &commands,
-        &rule_sets,
-        true,
-        progress,
-        &mut timings,
-    )?;
+    let overrides = Overrides::default();
+    let measure = |setting: &Setting, timings: &mut Vec<Timing>| {
+        measure_setting(
+            study, setting, &overrides, &robot, &commands, progress, timings,
+        )
+    };
+    let vet = |m: &mut Measured| vet_setting(m, &overrides, &rule_sets, progress);
+    let mut reference = measure(&study.reference, &mut timings)?;
+    if !rule_sets.is_empty() {
+        vet(&mut reference)?;
+    }
     let mut candidates = Vec::new();
     for c in &study.candidates {
-        let mut m = measure_setting(
-            study,
-            c,
-            &robot,
-            &commands,
-            &rule_sets,
-            false,
-            progress,
-            &mut timings,
-        )?;
+        let mut m = measure(c, &mut timings)?;
         let cheap = compare(&m, &reference, &commands, &study.criteria);
         if !rule_sets.is_empty() && (study.vet_all || cheap.checks.cheap()) {
-            vet_setting(c, &rule_sets, progress, &mut m)?;
+            vet(&mut m)?;
         }
         candidates.push(compare(&m, &reference, &commands, &study.criteria));
     }
@@ -150,15 +141,7 @@ fn learn_rule_sets(
     learn_all(&exp, robot, &|| ())
         .iter()
         .map(|run| {
-            let summary = summarize(run.seed, &run.history, run.system.len());
-            let file = RuleSetFile::new(
-                &run.system,
-                run.seed,
-                run.history.len(),
-                EMBEDDED_URDF_LABEL.to_string(),
-                run.params.clone(),
-                summary,
-            );
+            let file = RuleSetFile::from_run(run, EMBEDDED_URDF_LABEL);
             let text = file
                 .to_json()
                 .map_err(|e| ConvergenceError::Encode(e.to_string()))?;
@@ -167,28 +150,30 @@ fn learn_rule_sets(
         .collect()
 }
 
-/// Example 1, the from-standing commands and the design's moves under `setting`; the
-/// rule sets too when `vet`.
-#[allow(clippy::too_many_arguments)]
+/// The embedded robot with no overrides, under `physics`: what every setting of a study
+/// is measured on.
+fn embedded<'a>(physics: &'a PhysicsParams, overrides: &'a Overrides) -> PhysicsTarget<'a> {
+    PhysicsTarget {
+        urdf_xml: OCT1B_URDF,
+        urdf_label: EMBEDDED_URDF_LABEL,
+        overrides,
+        physics,
+    }
+}
+
+/// Example 1, the from-standing commands and the design's moves under `setting`.
 fn measure_setting(
     study: &StudyFile,
     setting: &Setting,
+    overrides: &Overrides,
     robot: &RobotSpec,
     commands: &[Command],
-    rule_sets: &[(RuleSetFile, String)],
-    vet: bool,
     progress: &StudyProgress,
     timings: &mut Vec<Timing>,
 ) -> Result<Measured, ConvergenceError> {
     let label = setting.label();
     let physics = setting.params();
-    let overrides = Overrides::default();
-    let target = PhysicsTarget {
-        urdf_xml: OCT1B_URDF,
-        urdf_label: EMBEDDED_URDF_LABEL,
-        overrides: &overrides,
-        physics: &physics,
-    };
+    let target = embedded(&physics, overrides);
     let err = |source| ConvergenceError::Physics {
         setting: label.clone(),
         source: Box::new(source),
@@ -205,36 +190,26 @@ fn measure_setting(
     });
     (progress.on_phase)(&format!("{label}: moves"), study.transitions as u64);
     let moves = design_moves(&target, robot, study.transitions, progress.on_unit).map_err(err)?;
-    let mut m = Measured {
+    Ok(Measured {
         setting: *setting,
         example_1,
         standing,
         moves,
         frozen: None,
         learning: None,
-    };
-    if vet && !rule_sets.is_empty() {
-        vet_setting(setting, rule_sets, progress, &mut m)?;
-    }
-    Ok(m)
+    })
 }
 
-/// Vet every rule set, frozen then learning, under `setting`, into `m`.
+/// Vet every rule set, frozen then learning, under `m`'s setting, into `m`.
 fn vet_setting(
-    setting: &Setting,
+    m: &mut Measured,
+    overrides: &Overrides,
     rule_sets: &[(RuleSetFile, String)],
     progress: &StudyProgress,
-    m: &mut Measured,
 ) -> Result<(), ConvergenceError> {
-    let label = setting.label();
-    let physics = setting.params();
-    let overrides = Overrides::default();
-    let target = PhysicsTarget {
-        urdf_xml: OCT1B_URDF,
-        urdf_label: EMBEDDED_URDF_LABEL,
-        overrides: &overrides,
-        physics: &physics,
-    };
+    let label = m.setting.label();
+    let physics = m.setting.params();
+    let target = embedded(&physics, overrides);
     let budget: u64 = rule_sets
         .iter()
         .map(|(f, _)| f.params.task.max_steps as u64)
