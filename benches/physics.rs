@@ -149,16 +149,17 @@ fn vetting(c: &mut Criterion) {
     assert_eq!(exp.seeds, (1..=10).collect::<Vec<u64>>());
     assert!(exp.urdf.is_none(), "the embedded URDF");
     let robot = RobotSpec::oct1b();
-    let rule_sets: Vec<(RuleSetFile, String)> = learn_all(&exp, &robot, &|| {})
-        .iter()
-        .map(rule_set)
-        .collect();
     let target = PhysicsTarget {
         urdf_xml: OCT1B_URDF,
         urdf_label: EMBEDDED_URDF_LABEL,
         overrides: &exp.set,
         physics: &exp.physics,
     };
+    let rule_sets: Vec<(RuleSetFile, String)> = learn_all(&exp, &robot, &target, &|| {})
+        .expect("learns")
+        .iter()
+        .map(rule_set)
+        .collect();
     let max_steps = exp.task.max_steps;
     assert_eq!(max_steps, 500);
     let learning = VetSettings {

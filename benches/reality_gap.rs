@@ -33,13 +33,26 @@ fn reality_gap(c: &mut Criterion) {
     g.bench_function("calibration_240_transitions", |b| {
         b.iter(|| {
             black_box(
-                calibration::run(&target, &exp.boat, &exp.calibration, &|| {}).expect("calibrates"),
+                calibration::run(
+                    &target,
+                    &exp.boat,
+                    &exp.calibration,
+                    &exp.controller,
+                    &|| {},
+                )
+                .expect("calibrates"),
             )
         })
     });
     // The three arms' boats, as the comparison builds them.
-    let (cal, _) =
-        calibration::run(&target, &exp.boat, &exp.calibration, &|| {}).expect("calibrates");
+    let (cal, _) = calibration::run(
+        &target,
+        &exp.boat,
+        &exp.calibration,
+        &exp.controller,
+        &|| {},
+    )
+    .expect("calibrates");
     let boats: Vec<BoatParams> = exp
         .arms
         .iter()
@@ -53,7 +66,7 @@ fn reality_gap(c: &mut Criterion) {
                     boat: boat.clone(),
                     ..exp.clone()
                 };
-                black_box(learn_all(&e, &spec, &|| {}));
+                black_box(learn_all(&e, &spec, &target, &|| {}).expect("learns"));
             }
         })
     });

@@ -7,7 +7,7 @@ use std::time::Instant;
 use anyhow::Result;
 use clap::Args;
 
-use super::common::{set_help, QuietArgs};
+use super::common::{set_help, ControllerArgs, QuietArgs};
 use super::progress::progress;
 use gaitlab_boat::BoatParams;
 use gaitlab_lab::calibration::params_file as boat_params;
@@ -56,6 +56,9 @@ pub struct CalibrateArgs {
     /// calibration.csv and calibration.svg go beside it.
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
+    /// The moves are executed (and the boat fitted to them) as this controller does.
+    #[command(flatten)]
+    pub controller: ControllerArgs,
     #[command(flatten)]
     pub progress: QuietArgs,
 }
@@ -74,6 +77,7 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
             e.trim_start_matches("calibration.").replace('_', "-")
         )
     })?;
+    let controller = a.controller.controller()?;
     let overrides = Overrides::parse(&a.set)?;
     let physics = inputs::load_physics(a.physics.as_deref())?;
     let base = match &a.boat_params {
@@ -95,7 +99,7 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
     let pb = progress(settings.transitions as u64, a.progress.quiet, "transitions");
     pb.set_message("calibrating the boat on physics");
     let started = Instant::now();
-    let (c, record) = calibration::run(&target, &base, &settings, &|| pb.inc(1))?;
+    let (c, record) = calibration::run(&target, &base, &settings, &controller, &|| pb.inc(1))?;
     pb.finish_and_clear();
     calibration::write(&out, &c, record)?;
     say!("{}", c.markdown().trim_end());

@@ -10,6 +10,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 
 use gaitlab_boat::TurnConvention;
+use gaitlab_core::execution::{Controller, Execution};
 use gaitlab_lab::crosscheck::Placement;
 use gaitlab_physics::overrides;
 
@@ -19,6 +20,36 @@ pub struct QuietArgs {
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
+}
+
+/// `--execution` and `--stroke-speed`: the robot's low-level controller.
+#[derive(Args, Debug)]
+pub struct ControllerArgs {
+    /// How a command's joints are sequenced: `simultaneous` (every joint at once, the
+    /// paper), or phased, `land-sweep-lift` or `land-lift-sweep` (docs/transfer.md).
+    #[arg(long, value_name = "MODE", default_value = "simultaneous")]
+    pub execution: Execution,
+    /// Speed of the power stroke (β of the legs sweeping on the ground), as a fraction
+    /// of the joints' velocity limit, in (0, 1].
+    #[arg(long = "stroke-speed", value_name = "FRACTION", default_value_t = 1.0)]
+    pub stroke_speed: f64,
+}
+
+impl ControllerArgs {
+    /// The controller, checked; an error names the flag.
+    pub fn controller(&self) -> Result<Controller> {
+        let c = Controller {
+            execution: self.execution,
+            stroke_speed: self.stroke_speed,
+        };
+        c.validate().map_err(|e| {
+            anyhow::anyhow!(
+                "--{}",
+                e.trim_start_matches("controller.").replace('_', "-")
+            )
+        })?;
+        Ok(c)
+    }
 }
 
 /// `--hardware` of the commands that talk to servos.

@@ -10,7 +10,8 @@ pub mod noise;
 pub mod params;
 
 pub use model::{
-    advance, motion, side_force, transition_supports, BoatModel, BoatMotion, BoatStep, SideCounts,
+    advance, motion, motion_of_counts, move_motion, side_force, stroke_counts, transition_supports,
+    BoatModel, BoatMotion, BoatStep, SideCounts,
 };
 pub use noise::BoatNoise;
 pub use params::{BoatParams, Support, TurnConvention};

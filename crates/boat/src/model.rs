@@ -5,6 +5,12 @@
 //! ignored. Each side's forces combine Coulomb-like (eq 18); the sides make a propulsion
 //! force F and a moment M (eqs 19–20), and the body moves like a rowing boat (eqs 21–25).
 //! Δv is in centimetres and Δθ in degrees (docs/decisions.md §4); the pose is in metres/radians.
+//!
+//! Under a phased controller ([`Controller`]) a move runs as phases (docs/transfer.md):
+//! the boat counts the transitions of the one phase in which legs sweep on the ground,
+//! with every leg down in that phase counted (a landed or a not-yet-lifted leg resists
+//! the stroke), and the stability test asks every phase's support to hold the centre of
+//! mass with the margin.
 
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -12,6 +18,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::params::{BoatParams, Support, TurnConvention};
 use gaitlab_core::action::{Command, Leg, LegAction, N_LEGS};
 use gaitlab_core::body::{Body, Observation, Pose};
+use gaitlab_core::execution::{phases, Controller, Execution, PhaseKind};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::stability::{is_stable, MarginTable};
 
@@ -69,8 +76,47 @@ pub struct BoatMotion {
 
 /// Eqs (19)–(22) for a transition of the whole robot.
 pub fn motion(from: &Command, to: &Command, params: &BoatParams) -> BoatMotion {
-    let fl = side_force(SideCounts::between(from, to, true), params.p, params.q);
-    let fr = side_force(SideCounts::between(from, to, false), params.p, params.q);
+    motion_of_counts(
+        [
+            SideCounts::between(from, to, true),
+            SideCounts::between(from, to, false),
+        ],
+        params,
+    )
+}
+
+/// The transition counts (left, right) that move the body in the move `from → to` under
+/// `execution`: the whole move's when simultaneous; a phased move's power stroke (the
+/// one phase with legs sweeping on the ground), or none if it has none, since in every
+/// other phase no leg moves on the ground.
+pub fn stroke_counts(execution: Execution, from: &Command, to: &Command) -> [SideCounts; 2] {
+    let mut at = *from;
+    for phase in phases(execution, from, to) {
+        if matches!(phase.kind, PhaseKind::Whole | PhaseKind::Sweep) {
+            return [
+                SideCounts::between(&at, &phase.to, true),
+                SideCounts::between(&at, &phase.to, false),
+            ];
+        }
+        at = phase.to;
+    }
+    [SideCounts::default(); 2]
+}
+
+/// Eqs (19)–(22) for the move `from → to` under `execution` ([`stroke_counts`]).
+pub fn move_motion(
+    execution: Execution,
+    from: &Command,
+    to: &Command,
+    params: &BoatParams,
+) -> BoatMotion {
+    motion_of_counts(stroke_counts(execution, from, to), params)
+}
+
+/// Eqs (19)–(22) from the (left, right) transition counts.
+pub fn motion_of_counts(counts: [SideCounts; 2], params: &BoatParams) -> BoatMotion {
+    let fl = side_force(counts[0], params.p, params.q);
+    let fr = side_force(counts[1], params.p, params.q);
     let f = fl + fr; // eq 19
     let m = match params.turn {
         TurnConvention::Paper => fl - fr, // eq 20
@@ -119,6 +165,7 @@ pub struct BoatModel {
     episode: BoatParams,
     noise_rng: ChaCha8Rng,
     margins: MarginTable,
+    controller: Controller,
     command: Command,
     pose: Pose,
 }
@@ -142,9 +189,21 @@ impl BoatModel {
             episode: params,
             noise_rng,
             margins: MarginTable::new(robot),
+            controller: Controller::default(),
             command: Command::STANDING,
             pose: Pose::default(),
         }
+    }
+
+    /// The same boat executing its moves as `controller` does (default: simultaneous).
+    pub fn with_controller(mut self, controller: Controller) -> Self {
+        self.controller = controller;
+        self
+    }
+
+    /// The controller whose moves this boat models.
+    pub fn controller(&self) -> &Controller {
+        &self.controller
     }
 
     /// The parameters as given.
@@ -201,7 +260,17 @@ impl BoatModel {
     pub fn step(&mut self, to: &Command) -> BoatStep {
         let margin = self.margins.margin(to);
         let mut stable = is_stable(margin, self.episode.min_margin);
-        if stable && self.episode.support == Support::Transition {
+        let execution = self.controller.execution;
+        if stable && execution != Execution::Simultaneous {
+            // Every phase's support, at its start and its end.
+            let mut at = self.command;
+            for phase in phases(execution, &self.command, to) {
+                let (a, b) = transition_supports(&at, &phase.to);
+                stable &= is_stable(self.margins.margin(&a), self.episode.min_margin)
+                    && is_stable(self.margins.margin(&b), self.episode.min_margin);
+                at = phase.to;
+            }
+        } else if stable && self.episode.support == Support::Transition {
             let (a, b) = transition_supports(&self.command, to);
             stable = is_stable(self.margins.margin(&a), self.episode.min_margin)
                 && is_stable(self.margins.margin(&b), self.episode.min_margin);
@@ -220,7 +289,7 @@ impl BoatModel {
                 margin,
             };
         }
-        let mut m = motion(&self.command, to, &self.episode);
+        let mut m = move_motion(execution, &self.command, to, &self.episode);
         let heading = self.pose.theta;
         let mut lateral_m = 0.0;
         if self.given.noise.has_step_noise() {
@@ -599,5 +668,68 @@ mod tests {
         let text = toml::to_string(&on).unwrap();
         let back: BoatParams = toml::from_str(&text).unwrap();
         assert_eq!(back, on, "{text}");
+    }
+
+    #[test]
+    fn a_phased_stroke_counts_every_leg_down_during_it() {
+        let (a, b): (Command, Command) = ("31131111".parse().unwrap(), "12341111".parse().unwrap());
+        let c = |n11, n12| SideCounts {
+            n11,
+            n12,
+            n21: 0,
+            n22: 0,
+        };
+        // Simultaneous: the landing L1 and the lifting L3 are in the air, ignored.
+        assert_eq!(
+            stroke_counts(Execution::Simultaneous, &a, &b),
+            [c(1 - 1, 1), c(4, 0)]
+        );
+        // Land, sweep, lift: L1 has landed and L3 not yet lifted, both resist.
+        assert_eq!(
+            stroke_counts(Execution::LandSweepLift, &a, &b),
+            [c(2, 1), c(4, 0)]
+        );
+        // Land, lift, sweep: L1 resists, L3 is already up.
+        assert_eq!(
+            stroke_counts(Execution::LandLiftSweep, &a, &b),
+            [c(1, 1), c(4, 0)]
+        );
+        // A move without a stroke does not move the body.
+        let lift: Command = "41111111".parse().unwrap();
+        let m = move_motion(
+            Execution::LandSweepLift,
+            &Command::STANDING,
+            &lift,
+            &BoatParams::default(),
+        );
+        assert_eq!((m.dv_cm, m.dtheta_deg), (0.0, 0.0));
+    }
+
+    #[test]
+    fn a_phased_boat_asks_every_phase_to_hold_the_body() {
+        let robot = RobotSpec::oct1b();
+        let params = BoatParams {
+            min_margin: 0.02,
+            ..BoatParams::default()
+        };
+        let mut simultaneous = BoatModel::new(robot.clone(), params.clone());
+        let mut phased = BoatModel::new(robot, params).with_controller(Controller {
+            execution: Execution::LandSweepLift,
+            ..Controller::default()
+        });
+        let (mut only_final, mut both) = (0, 0);
+        for to in Command::all().step_by(7) {
+            let from = Command::from_index(to.index() * 31 % 65_536).unwrap();
+            simultaneous.place(from, Pose::default());
+            phased.place(from, Pose::default());
+            let s = simultaneous.step(&to).stable;
+            let p = phased.step(&to).stable;
+            assert!(!p || s, "{to}: a phased move stable whose end is not");
+            only_final += (s && !p) as usize;
+            both += (s && p) as usize;
+        }
+        // A phase's support (legs lifted before the stroke, or not yet landed) can be
+        // weaker than the end's.
+        assert!(only_final > 0 && both > 0, "{only_final} {both}");
     }
 }

@@ -53,7 +53,9 @@ pub struct BoatParams {
     /// Default 1e-6 (a centre of mass on an edge is unstable).
     pub min_margin: f64,
     /// Which support the stability test uses: `final` (default, the paper) or
-    /// `transition` (the legs down both before and after the move).
+    /// `transition` (the legs down both before and after the move). Under a phased
+    /// controller the test is every phase's support instead, whatever this says
+    /// (docs/transfer.md).
     pub support: Support,
     /// Per-step noise and per-episode randomization (`[boat.noise]`). Default: off, the
     /// paper's deterministic boat (and then not written to outputs).

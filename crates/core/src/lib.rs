@@ -1,9 +1,11 @@
 //! The OCT1-b robot and its world, shared by every model of it: commands (Table 1), the
-//! [`body::Body`] trait every model implements, the robot spec read from URDF, static
+//! [`body::Body`] trait every model implements, the low-level controller's execution
+//! modes, the robot spec read from URDF, static
 //! stability, the task (arena, light, rewards) and episode histories.
 
 pub mod action;
 pub mod body;
+pub mod execution;
 pub mod history;
 pub mod interruptible;
 pub mod oct1b;
@@ -16,6 +18,7 @@ pub mod urdf;
 // The types every other crate names; the modules stay public for the rest.
 pub use action::{Command, Leg, LegAction, N_JOINTS, N_LEGS};
 pub use body::{Body, Observation, Pose};
+pub use execution::{Controller, Execution};
 pub use interruptible::{Interrupted, Interruptible};
 pub use robot::RobotSpec;
 pub use task::TaskParams;

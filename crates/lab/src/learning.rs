@@ -1,18 +1,36 @@
 //! One learning run (paper §5): a fresh classifier system learns on the boat model for a
 //! number of episodes from one seed. Everything random comes from one ChaCha8 stream
 //! seeded by the run's seed, so the same seed gives the same run, bit for bit.
+//!
+//! Learning can also finish on the rich model (docs/transfer.md): [`fine_tune`]
+//! continues a boat-learned run for K episodes on a physics body, and [`learn_on`] learns
+//! from scratch on any body (the physics model: the upper bound of what the classifier
+//! system can do on OCT1-b).
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use gaitlab_boat::{BoatModel, BoatParams};
+use gaitlab_core::body::Body;
+use gaitlab_core::execution::Controller;
 use gaitlab_core::history::{EpisodeRecord, StepRecord};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::stats::median;
 use gaitlab_core::task::TaskParams;
 use gaitlab_lcs::classifier::{ClassifierParams, ClassifierSystem};
 use gaitlab_lcs::episode::{run_episode, Mode};
+
+/// Which body the learning episodes run on (`learn_on` in experiment files).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum LearnOn {
+    /// The virtual boat (the paper).
+    #[default]
+    Boat,
+    /// The nominal physics robot, from scratch.
+    Physics,
+}
 
 /// Every parameter a learning run depends on, as recorded in its outputs.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
@@ -24,6 +42,9 @@ pub struct LearningParams {
     pub boat: BoatParams,
     /// Arena and episode rules (§3, §5).
     pub task: TaskParams,
+    /// How the robot's low-level controller executes a command (docs/transfer.md): the
+    /// boat learns under it, and the rule set is vetted and deployed under it.
+    pub controller: Controller,
 }
 
 impl LearningParams {
@@ -31,7 +52,8 @@ impl LearningParams {
     pub fn validate(&self) -> Result<(), String> {
         self.classifier.validate()?;
         self.boat.validate()?;
-        self.task.validate()
+        self.task.validate()?;
+        self.controller.validate()
     }
 }
 
@@ -56,32 +78,75 @@ pub fn learn(
     episodes: usize,
     on_episode: &mut dyn FnMut(&EpisodeRecord),
 ) -> LearningRun {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut system = ClassifierSystem::new(params.classifier.clone());
-    let mut body = BoatModel::for_run(robot.clone(), params.boat.clone(), seed);
-    let mut history = Vec::with_capacity(episodes);
-    let mut steps = Vec::new();
-    for e in 1..=episodes {
-        let rec = run_episode(
-            e,
-            &mut system,
-            &mut body,
-            &params.task,
-            Mode::Learning,
-            &mut rng,
-            &mut |s| steps.push(s.clone()),
-        )
-        .unwrap_or_else(|never| match never {});
-        on_episode(&rec);
-        history.push(rec);
-    }
-    LearningRun {
+    let mut body = BoatModel::for_run(robot.clone(), params.boat.clone(), seed)
+        .with_controller(params.controller.clone());
+    learn_on(&mut body, params, seed, episodes, on_episode).unwrap_or_else(|never| match never {})
+}
+
+/// Learn from scratch for `episodes` episodes on `body` (stream 0 of `seed`, as [`learn`]
+/// on the boat). The body executes commands as it was built to; a physics body should
+/// be given `params.controller`.
+pub fn learn_on<B: Body>(
+    body: &mut B,
+    params: &LearningParams,
+    seed: u64,
+    episodes: usize,
+    on_episode: &mut dyn FnMut(&EpisodeRecord),
+) -> Result<LearningRun, B::Error> {
+    let mut run = LearningRun {
         seed,
         params: params.clone(),
-        system,
-        history,
-        steps,
+        system: ClassifierSystem::new(params.classifier.clone()),
+        history: Vec::with_capacity(episodes),
+        steps: Vec::new(),
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    more_episodes(&mut run, body, &mut rng, episodes, on_episode)?;
+    Ok(run)
+}
+
+/// The ChaCha8 stream of `seed` that fine-tuning draws from (learning uses stream 0, the
+/// boat's noise stream 1).
+pub const FINE_TUNE_STREAM: u64 = 2;
+
+/// Continue `run` for `episodes` more episodes on `body` (fine-tuning a boat-learned rule
+/// set on the physics model), numbered after its own, from stream
+/// [`FINE_TUNE_STREAM`] of the run's seed.
+pub fn fine_tune<B: Body>(
+    mut run: LearningRun,
+    body: &mut B,
+    episodes: usize,
+    on_episode: &mut dyn FnMut(&EpisodeRecord),
+) -> Result<LearningRun, B::Error> {
+    let mut rng = ChaCha8Rng::seed_from_u64(run.seed);
+    rng.set_stream(FINE_TUNE_STREAM);
+    more_episodes(&mut run, body, &mut rng, episodes, on_episode)?;
+    Ok(run)
+}
+
+/// Run `episodes` learning episodes on `body`, appending to the run's history.
+fn more_episodes<B: Body>(
+    run: &mut LearningRun,
+    body: &mut B,
+    rng: &mut ChaCha8Rng,
+    episodes: usize,
+    on_episode: &mut dyn FnMut(&EpisodeRecord),
+) -> Result<(), B::Error> {
+    let first = run.history.len() + 1;
+    for e in first..first + episodes {
+        let rec = run_episode(
+            e,
+            &mut run.system,
+            body,
+            &run.params.task,
+            Mode::Learning,
+            rng,
+            &mut |s| run.steps.push(s.clone()),
+        )?;
+        on_episode(&rec);
+        run.history.push(rec);
     }
+    Ok(())
 }
 
 /// Late-phase figures of a run, for the summary table.

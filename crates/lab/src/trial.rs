@@ -31,7 +31,8 @@ pub fn run_boat_trial(file: &RuleSetFile, robot: &RobotSpec, mode: Mode, seed: u
     let mut system = file
         .system()
         .expect("RuleSetFile::load validated the rules");
-    let mut body = BoatModel::for_run(robot.clone(), file.params.boat.clone(), seed);
+    let mut body = BoatModel::for_run(robot.clone(), file.params.boat.clone(), seed)
+        .with_controller(file.params.controller.clone());
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut steps = Vec::new();
     let record = run_episode(

@@ -4,6 +4,7 @@
 
 use gaitlab_boat::{motion, BoatParams, TurnConvention};
 use gaitlab_core::action::Command;
+use gaitlab_core::execution::{Controller, Execution};
 use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_lab::calibration::{self, design, DesignSettings, Measurement, Sample, Transition};
@@ -15,7 +16,11 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
 fn designed() -> Vec<Transition> {
-    design(&RobotSpec::oct1b(), &DesignSettings::default())
+    design(
+        &RobotSpec::oct1b(),
+        &DesignSettings::default(),
+        Execution::Simultaneous,
+    )
 }
 
 /// The boat's own motion for every designed transition, plus Gaussian noise (cm, deg).
@@ -34,6 +39,7 @@ fn synthetic(truth: &BoatParams, sd_cm: f64, sd_deg: f64, seed: u64) -> Vec<Meas
                 lateral_cm: 0.0,
                 dtheta_deg: m.dtheta_deg + nt.sample(&mut rng),
                 fell: false,
+                execution: Execution::Simultaneous,
                 transition: t,
             }
         })
@@ -151,6 +157,7 @@ fn against_physics_the_fit_reports_its_residuals() {
             transitions: 60,
             ..DesignSettings::default()
         },
+        Execution::Simultaneous,
     );
     let o = Overrides::default();
     let p = PhysicsParams::default();
@@ -160,7 +167,7 @@ fn against_physics_the_fit_reports_its_residuals() {
         overrides: &o,
         physics: &p,
     };
-    let m = calibration::measure(&target, &d, &|| {}).unwrap();
+    let m = calibration::measure(&target, &d, &Controller::default(), &|| {}).unwrap();
     assert_eq!(m.len(), 60);
     // Example 1 on physics: 7.6 cm forward (docs/physics.md).
     let e1 = &m[0];
@@ -175,7 +182,7 @@ fn against_physics_the_fit_reports_its_residuals() {
     assert!(r.explained_dv > 0.3 && r.explained_dtheta > 0.3, "{r:?}");
     assert!(r.rms_error_dv_cm > 0.0 && r.groups[0].transitions == 60);
     // Deterministic.
-    let again = calibration::measure(&target, &d, &|| {}).unwrap();
+    let again = calibration::measure(&target, &d, &Controller::default(), &|| {}).unwrap();
     assert_eq!(m, again);
 }
 

@@ -10,7 +10,9 @@
 //! joint's present angle toward its Table 1 angle at the joint's URDF velocity limit, the
 //! motor force is capped at the URDF effort limit, and the step ends when every joint is
 //! within tolerance of its target and the body has come to rest, or when a time limit
-//! passes. Nothing here reads a clock or a global RNG: the same inputs give a bit-identical
+//! passes. Under a phased controller ([`Controller`], docs/transfer.md) the move runs as
+//! its phases, each driven the same way and ended when its joints are on target; the
+//! last also waits for rest. Nothing here reads a clock or a global RNG: the same inputs give a bit-identical
 //! trajectory.
 use std::collections::HashMap;
 use std::path::Path;
@@ -31,6 +33,7 @@ use crate::urdf_prep::{lump_fixed_leaves, parse_checked};
 use crate::world::{build_world, Layout, World};
 use gaitlab_core::action::{Command, N_JOINTS, N_LEGS};
 use gaitlab_core::body::{Body, Observation, Pose};
+use gaitlab_core::execution::Controller;
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::stability::support_margin;
 
@@ -45,6 +48,10 @@ pub struct PhysicsModel {
     layout: Layout,
     world: World,
     steps: u64,
+    /// How a command's joints are sequenced (the robot's low-level controller).
+    controller: Controller,
+    /// The configuration last commanded (where the next move's phases start).
+    at: Command,
     /// The configuration and pose the robot last stood stably in: where a fall puts it
     /// back (see [`Body::execute`]).
     stance: (Command, Pose),
@@ -178,6 +185,8 @@ impl PhysicsModel {
             layout,
             world,
             steps: 0,
+            controller: Controller::default(),
+            at: Command::STANDING,
             stance: (Command::STANDING, Pose::default()),
             last: CommandOutcome::default(),
             placed: None,
@@ -190,6 +199,24 @@ impl PhysicsModel {
     /// The parameters in use.
     pub fn params(&self) -> &PhysicsParams {
         &self.params
+    }
+
+    /// Execute commands as `controller` does from now on (default: simultaneous).
+    pub fn set_controller(&mut self, controller: Controller) {
+        self.controller = controller;
+        // Recorded falls were simulated under the old controller.
+        self.falls.clear();
+    }
+
+    /// The same model with `controller`.
+    pub fn with_controller(mut self, controller: Controller) -> Self {
+        self.set_controller(controller);
+        self
+    }
+
+    /// The controller in use.
+    pub fn controller(&self) -> &Controller {
+        &self.controller
     }
 
     /// Roll, pitch (rad, Z-Y-X Euler angles of the body) and height (m, body origin above
@@ -234,7 +261,23 @@ impl PhysicsModel {
     pub fn move_to(&mut self, command: &Command) -> Result<Observation, PhysicsError> {
         self.placed = None;
         let t0 = self.steps;
-        self.run(command_radians(command), true, 0, true)?;
+        let phases = self.controller.phases(&self.at, command);
+        let mut from = self.at;
+        for (k, phase) in phases.iter().enumerate() {
+            let mut speed = [1.0; N_JOINTS];
+            for (leg, sweeps) in Controller::sweeping(&from, &phase.to).iter().enumerate() {
+                if *sweeps {
+                    speed[2 * leg] = self.controller.stroke_speed as Real;
+                }
+            }
+            let last = k + 1 == phases.len();
+            self.run(command_radians(&phase.to), true, 0, true, &speed, last)?;
+            from = phase.to;
+            if self.tilt() > self.params.fall_stop_tilt {
+                break; // falling: the rest of the move cannot change the verdict
+            }
+        }
+        self.at = *command;
         let o = self.observe();
         self.last = CommandOutcome {
             fell: self.fallen(),
@@ -295,7 +338,14 @@ impl PhysicsModel {
     fn settle_at(&mut self, command: &Command, pose: Pose) -> Result<Observation, PhysicsError> {
         self.place(command, pose)?;
         let hold = (self.params.min_settle_time / self.params.dt).ceil() as u64;
-        self.run(command_radians(command), false, hold, false)?;
+        self.run(
+            command_radians(command),
+            false,
+            hold,
+            false,
+            &[1.0; N_JOINTS],
+            true,
+        )?;
         Ok(self.observe())
     }
 
@@ -308,6 +358,7 @@ impl PhysicsModel {
             file: self.label.clone(),
             joint: format!("#{j}"),
         };
+        self.at = *command;
         let q = command_radians(command);
         let yaw = Rotation::from_rotation_z(pose.theta as Real);
         let at = RPose::from_parts(Vector::new(pose.x as Real, pose.y as Real, 0.0), yaw);
@@ -353,16 +404,19 @@ impl PhysicsModel {
     }
 
     /// Drive the motor targets toward `goal`, ramped from the present angles at the
-    /// velocity limits when `ramp`, and step until every joint is within tolerance and the
-    /// body has been at rest for `rest_window` (after at least `min_steps`), or the time
-    /// limit. With `stop_on_fall` it also ends once the body tilts beyond
-    /// `fall_stop_tilt`.
+    /// velocity limits (times `speed`, per joint) when `ramp`, and step until every joint
+    /// is within tolerance and, with `rest`, the body has been at rest for `rest_window`
+    /// (after at least `min_steps`), or the time limit. With `stop_on_fall` it also ends
+    /// once the body tilts beyond `fall_stop_tilt`. A phase before a move's last ends on
+    /// its joints alone, as a servo controller waits for its servos.
     fn run(
         &mut self,
         goal: [Real; N_JOINTS],
         ramp: bool,
         min_steps: u64,
         stop_on_fall: bool,
+        speed: &[Real; N_JOINTS],
+        rest: bool,
     ) -> Result<(), PhysicsError> {
         let dt = self.params.dt as Real;
         let max_steps = (self.params.max_command_time / self.params.dt).ceil() as u64;
@@ -373,7 +427,7 @@ impl PhysicsModel {
         for n in 1..=max_steps {
             let mut ramping = false;
             for j in 0..N_JOINTS {
-                let speed = self.layout.joints[j].velocity;
+                let speed = self.layout.joints[j].velocity * speed[j];
                 let d = goal[j] - target[j];
                 // The servo profile: constant speed to the goal, then hold. The ramp's speed
                 // is the motor's target velocity too, so the damping term does not drag.
@@ -392,7 +446,8 @@ impl PhysicsModel {
                 break;
             }
             still_for = if self.still() { still_for + 1 } else { 0 };
-            if !ramping && n >= min_steps && still_for >= rest_steps && self.on_target(&goal) {
+            let rested = !rest || still_for >= rest_steps;
+            if !ramping && n >= min_steps && rested && self.on_target(&goal) {
                 break;
             }
         }

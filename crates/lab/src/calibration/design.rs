@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use gaitlab_boat::{transition_supports, SideCounts};
 use gaitlab_core::action::{Command, Leg, LegAction, N_LEGS};
+use gaitlab_core::execution::{phases, Execution};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::stability::MarginTable;
 
@@ -138,11 +139,23 @@ pub fn side_threshold(c: SideCounts) -> Option<f64> {
 /// that keeps every stance and the move's support at least `min_margin` inside; a seeded
 /// sample of those if there are more than wanted. Every regime of eq (18) a side of four
 /// legs has appears: no resisting leg, and thresholds p/q of 1/3, 1/2, 1, 2 and 3.
-pub fn design(robot: &RobotSpec, settings: &DesignSettings) -> Vec<Transition> {
+///
+/// Under a phased `execution` the support of every phase must keep the margin.
+pub fn design(
+    robot: &RobotSpec,
+    settings: &DesignSettings,
+    execution: Execution,
+) -> Vec<Transition> {
     let mut margins = MarginTable::new(robot.clone());
     let mut ok = |from: &Command, to: &Command| {
-        let (a, b) = transition_supports(from, to);
-        [*from, *to, a, b]
+        let mut stances = vec![*from, *to];
+        let mut at = *from;
+        for phase in phases(execution, from, to) {
+            let (a, b) = transition_supports(&at, &phase.to);
+            stances.extend([a, b]);
+            at = phase.to;
+        }
+        stances
             .iter()
             .all(|c| margins.margin(c).is_some_and(|m| m >= settings.min_margin))
     };
@@ -237,7 +250,11 @@ mod tests {
 
     #[test]
     fn the_design_keeps_the_examples_and_covers_every_regime() {
-        let d = design(&RobotSpec::oct1b(), &DesignSettings::default());
+        let d = design(
+            &RobotSpec::oct1b(),
+            &DesignSettings::default(),
+            Execution::Simultaneous,
+        );
         assert_eq!(d.len(), 240);
         for name in ["Example 1", "Example 2", "Example 3", "Example 4"] {
             assert!(d.iter().any(|t| t.name == name), "{name}");
@@ -258,6 +275,13 @@ mod tests {
             );
         }
         // Deterministic.
-        assert_eq!(d, design(&RobotSpec::oct1b(), &DesignSettings::default()));
+        assert_eq!(
+            d,
+            design(
+                &RobotSpec::oct1b(),
+                &DesignSettings::default(),
+                Execution::Simultaneous
+            )
+        );
     }
 }

@@ -5,8 +5,9 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::parallel::parallel_map;
-use gaitlab_boat::{side_force, BoatParams, SideCounts, TurnConvention};
+use gaitlab_boat::{side_force, stroke_counts, BoatParams, SideCounts, TurnConvention};
 use gaitlab_core::action::Command;
+use gaitlab_core::execution::Execution;
 
 use crate::calibration::measure::Measurement;
 
@@ -20,11 +21,24 @@ pub struct Sample {
 }
 
 impl Sample {
-    /// The sample of a transition with its measured motion.
+    /// The sample of a transition with its measured motion (executed simultaneously).
     pub fn of(from: &Command, to: &Command, dv_cm: f64, dtheta_deg: f64) -> Self {
+        Self::of_move(Execution::Simultaneous, from, to, dv_cm, dtheta_deg)
+    }
+
+    /// The sample of a move executed under `execution`: the counts of its power stroke,
+    /// as the boat moves it ([`stroke_counts`]).
+    pub fn of_move(
+        execution: Execution,
+        from: &Command,
+        to: &Command,
+        dv_cm: f64,
+        dtheta_deg: f64,
+    ) -> Self {
+        let [left, right] = stroke_counts(execution, from, to);
         Sample {
-            left: SideCounts::between(from, to, true),
-            right: SideCounts::between(from, to, false),
+            left,
+            right,
             dv_cm,
             dtheta_deg,
         }
@@ -47,7 +61,10 @@ pub(crate) fn fit_samples(measurements: &[Measurement]) -> Vec<Sample> {
     measurements
         .iter()
         .filter(|m| !m.fell)
-        .map(|m| Sample::of(&m.transition.from, &m.transition.to, m.dv_cm, m.dtheta_deg))
+        .map(|m| {
+            let t = &m.transition;
+            Sample::of_move(m.execution, &t.from, &t.to, m.dv_cm, m.dtheta_deg)
+        })
         .collect()
 }
 

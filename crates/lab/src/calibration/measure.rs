@@ -4,6 +4,7 @@
 use crate::parallel::parallel_map;
 use crate::vetting::PhysicsTarget;
 use gaitlab_core::body::{Body, Pose};
+use gaitlab_core::execution::{Controller, Execution};
 use gaitlab_physics::PhysicsError;
 
 use crate::calibration::design::Transition;
@@ -20,19 +21,22 @@ pub struct Measurement {
     pub dtheta_deg: f64,
     /// The move ended statically unstable (left out of the fit).
     pub fell: bool,
+    /// How the controller executed it (the fit counts that mode's power stroke).
+    pub execution: Execution,
 }
 
-/// Execute every transition on the physics model, each on a fresh model settled in its
-/// `from` stance, in parallel; `on_done` is told after each. Results keep the design's
+/// Execute every transition on the physics model under `controller`, each on a fresh
+/// model settled in its `from` stance, in parallel; `on_done` is told after each. Results keep the design's
 /// order and do not depend on scheduling.
 pub fn measure(
     target: &PhysicsTarget,
     transitions: &[Transition],
+    controller: &Controller,
     on_done: &(dyn Fn() + Sync),
 ) -> Result<Vec<Measurement>, PhysicsError> {
     target.model()?; // a bad URDF or override fails before any thread starts
     parallel_map(transitions, &|t: &Transition| {
-        let mut m = target.model()?;
+        let mut m = target.model()?.with_controller(controller.clone());
         let start = m.reset(&t.from, Pose::default())?.pose.unwrap_or_default();
         let o = m.move_to(&t.to)?;
         let end = o.pose.unwrap_or_default();
@@ -44,6 +48,7 @@ pub fn measure(
             lateral_cm: d.lateral_cm,
             dtheta_deg: d.rotation_deg,
             fell: !o.stable || m.last_outcome().fell,
+            execution: controller.execution,
         })
     })
     .into_iter()

@@ -36,6 +36,7 @@ use crate::outputs::{self, OutputError};
 use crate::provenance::{sha256_hex, Hashed};
 use crate::vetting::PhysicsTarget;
 use gaitlab_boat::BoatParams;
+use gaitlab_core::execution::Controller;
 use gaitlab_physics::PhysicsError;
 use gaitlab_plot::{self as plot, PredictionPanel};
 
@@ -54,21 +55,22 @@ pub enum CalibrationError {
     Plot(#[from] PlotWriteError),
 }
 
-/// Design (on the robot `target` describes), measure on `target` and fit, from the `base`
-/// parameters (see [`calibrate`]);
+/// Design (on the robot `target` describes), measure on `target` with its moves executed
+/// as `controller` does, and fit, from the `base` parameters (see [`calibrate`]);
 /// returns the calibration with the record of what was measured.
 pub fn run(
     target: &PhysicsTarget,
     base: &BoatParams,
     settings: &DesignSettings,
+    controller: &Controller,
     on_done: &(dyn Fn() + Sync),
 ) -> Result<(Calibration, CalibrationRecord), CalibrationError> {
     settings.validate().map_err(CalibrationError::Settings)?;
     // The design's stability filter uses the robot measured, overrides included.
     let (robot, model) = target.robot_and_model()?;
     let physics = model.params().clone();
-    let transitions = design(&robot, settings);
-    let measured = measure(target, &transitions, on_done)?;
+    let transitions = design(&robot, settings, controller.execution);
+    let measured = measure(target, &transitions, controller, on_done)?;
     let mut c = calibrate(&measured, base);
     c.uncertainty = bootstrap(&measured, base, settings.bootstrap, settings.seed);
     let record = CalibrationRecord {
@@ -84,6 +86,7 @@ pub fn run(
                 .as_bytes(),
         ),
         design: settings.clone(),
+        controller: controller.clone(),
         fit: c.fit,
         residuals: c.residuals.clone(),
         uncertainty: c.uncertainty.clone(),

@@ -13,6 +13,7 @@ use crate::calibration::residuals::{Calibration, Residuals, TransitionRow};
 use crate::files::{self, FileError};
 use crate::provenance::Hashed;
 use gaitlab_boat::BoatParams;
+use gaitlab_core::execution::Controller;
 use gaitlab_physics::Overrides;
 
 /// The `schema` of a file `gaitlab calibrate` writes.
@@ -30,6 +31,10 @@ pub struct CalibrationRecord {
     /// SHA-256 of the canonical JSON of the physics parameters.
     pub physics_sha256: String,
     pub design: DesignSettings,
+    /// How the measured moves were executed (the boat fitted moves as this controller
+    /// does). Absent in files older than the field: simultaneous.
+    #[serde(default)]
+    pub controller: Controller,
     pub fit: Fit,
     pub residuals: Residuals,
     /// Bootstrap spread of p, c_v, c_θ.

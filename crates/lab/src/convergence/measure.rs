@@ -14,6 +14,7 @@ use crate::ruleset::RuleSetFile;
 use crate::vetting::{self, PhysicsTarget, VetError, VetSettings};
 use gaitlab_core::action::{Command, LegAction, N_LEGS};
 use gaitlab_core::body::{Body, Pose};
+use gaitlab_core::execution::Controller;
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_lcs::episode::Mode;
 use gaitlab_physics::PhysicsError;
@@ -113,8 +114,9 @@ pub fn design_moves(
         transitions,
         ..DesignSettings::default()
     };
-    let moves = design(robot, &settings);
-    Ok(measure(target, &moves, on_done)?
+    let controller = Controller::default();
+    let moves = design(robot, &settings, controller.execution);
+    Ok(measure(target, &moves, &controller, on_done)?
         .into_iter()
         .map(|m| (m.dv_cm, m.lateral_cm, m.dtheta_deg, m.fell))
         .collect())

@@ -138,8 +138,9 @@ fn learn_rule_sets(
     robot: &RobotSpec,
 ) -> Result<Vec<(RuleSetFile, String)>, ConvergenceError> {
     let exp = ExperimentFile::load(path)?;
-    learn_all(&exp, robot, &|| ())
-        .iter()
+    let overrides = Overrides::default();
+    let runs = learn_all(&exp, robot, &embedded(&exp.physics, &overrides), &|| ())?;
+    runs.iter()
         .map(|run| {
             let file = RuleSetFile::from_run(run, EMBEDDED_URDF_LABEL);
             let text = file

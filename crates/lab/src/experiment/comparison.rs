@@ -17,8 +17,18 @@ use crate::files;
 use crate::outputs::{self, OutputError};
 use crate::vetting::{PhysicsTarget, TrialReport};
 use gaitlab_boat::BoatParams;
+use gaitlab_core::execution::{Controller, Execution};
 use gaitlab_core::stats::median;
 use gaitlab_plot::{self as plot, ArmBar};
+
+/// What one arm cost in wall-clock time (`timing.csv`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TimingRow {
+    pub arm: String,
+    pub seeds: usize,
+    pub learning_s: f64,
+    pub vetting_s: f64,
+}
 
 /// One arm's outcome.
 #[derive(Clone, Debug)]
@@ -137,52 +147,102 @@ pub fn arm_boat(
     b
 }
 
-/// Run every arm: calibrate first if an arm asks (written to `out/calibration/`), then the
-/// protocol per arm in `out/<arm>/`; the comparison in `out/comparison.{md,csv,svg}`.
+/// The directory a calibration under `controller` is written to: `calibration/` for the
+/// paper's simultaneous full-speed controller, else `calibration-<execution>[-stroke-<s>]/`.
+pub fn calibration_dir(controller: &Controller) -> String {
+    let mut d = match controller.execution {
+        Execution::Simultaneous => "calibration".to_string(),
+        e => format!("calibration-{e}"),
+    };
+    if controller.stroke_speed != 1.0 {
+        d.push_str(&format!("-stroke-{}", controller.stroke_speed));
+    }
+    d
+}
+
+/// The experiment one arm runs: the file with the arm's boat, controller, episodes,
+/// learning body and fine-tuning.
+pub fn arm_experiment(
+    exp: &ExperimentFile,
+    arm: &experiment::Arm,
+    boat: BoatParams,
+) -> ExperimentFile {
+    ExperimentFile {
+        name: format!("{} / {}", exp.name, arm.name),
+        boat,
+        controller: arm
+            .controller
+            .clone()
+            .unwrap_or_else(|| exp.controller.clone()),
+        episodes: arm.episodes.unwrap_or(exp.episodes),
+        learn_on: arm.learn_on.unwrap_or(exp.learn_on),
+        fine_tune_episodes: arm.fine_tune_episodes.unwrap_or(exp.fine_tune_episodes),
+        arms: Vec::new(),
+        ..exp.clone()
+    }
+}
+
+/// Run every arm: calibrate first, once per controller the calibrated arms use (written
+/// to `out/calibration*/`), then the protocol per arm in `out/<arm>/`; the comparison in
+/// `out/comparison.{md,csv,svg}`, and what each arm cost in `out/timing.csv` (wall
+/// clock: the one output that is not reproducible).
 pub fn run(
     exp: &ExperimentFile,
     out: &Path,
     progress: &Progress,
 ) -> Result<Comparison, ExperimentError> {
-    let cal = if exp.arms.iter().any(|a| a.calibrate) {
-        let (xml, label) = gaitlab_core::oct1b::urdf_text_or_embedded(exp.urdf.as_deref())?;
-        let target = PhysicsTarget {
-            urdf_xml: &xml,
-            urdf_label: &label,
-            overrides: &exp.set,
-            physics: &exp.physics,
-        };
+    let (xml, label) = gaitlab_core::oct1b::urdf_text_or_embedded(exp.urdf.as_deref())?;
+    let target = PhysicsTarget {
+        urdf_xml: &xml,
+        urdf_label: &label,
+        overrides: &exp.set,
+        physics: &exp.physics,
+    };
+    let mut cals: Vec<(Controller, Calibration)> = Vec::new();
+    for arm in exp.arms.iter().filter(|a| a.calibrate) {
+        let controller = arm
+            .controller
+            .clone()
+            .unwrap_or_else(|| exp.controller.clone());
+        if cals.iter().any(|(c, _)| *c == controller) {
+            continue;
+        }
         (progress.on_arm)(
-            "calibrating the boat on physics",
+            &format!("calibrating the boat on physics ({})", controller.execution),
             exp.calibration.transitions as u64,
         );
         // One tick per transition measured, on the episode counter of the bar.
-        let (c, record) =
-            calibration::run(&target, &exp.boat, &exp.calibration, progress.on_episode)?;
-        calibration::write(
-            &out.join("calibration").join("boat-params.toml"),
-            &c,
-            record,
+        let (c, record) = calibration::run(
+            &target,
+            &exp.boat,
+            &exp.calibration,
+            &controller,
+            progress.on_episode,
         )?;
-        files::write_atomic(
-            &out.join("calibration").join("calibration.md"),
-            c.markdown().as_bytes(),
-        )?;
-        Some(c)
-    } else {
-        None
-    };
+        let dir = out.join(calibration_dir(&controller));
+        calibration::write(&dir.join("boat-params.toml"), &c, record)?;
+        files::write_atomic(&dir.join("calibration.md"), c.markdown().as_bytes())?;
+        cals.push((controller, c));
+    }
     let mut arms = Vec::new();
+    let mut timing = Vec::new();
     for arm in &exp.arms {
-        let boat = arm_boat(exp, arm, cal.as_ref());
-        let arm_exp = ExperimentFile {
-            name: format!("{} / {}", exp.name, arm.name),
-            boat: boat.clone(),
-            arms: Vec::new(),
-            ..exp.clone()
-        };
-        (progress.on_arm)(&arm.name, (exp.seeds.len() * exp.episodes) as u64);
+        let controller = arm
+            .controller
+            .clone()
+            .unwrap_or_else(|| exp.controller.clone());
+        let cal = cals.iter().find(|(c, _)| *c == controller).map(|(_, c)| c);
+        let boat = arm_boat(exp, arm, cal);
+        let arm_exp = arm_experiment(exp, arm, boat.clone());
+        let ticks = arm_exp.seeds.len() * (arm_exp.episodes + arm_exp.fine_tune_episodes);
+        (progress.on_arm)(&arm.name, ticks as u64);
         let result = experiment::run(&arm_exp, &out.join(&arm.name), progress)?;
+        timing.push(TimingRow {
+            arm: arm.name.clone(),
+            seeds: arm_exp.seeds.len(),
+            learning_s: result.wall.learning_s,
+            vetting_s: result.wall.vetting_s,
+        });
         arms.push(ArmResult {
             name: arm.name.clone(),
             boat,
@@ -192,9 +252,10 @@ pub fn run(
     let c = Comparison {
         name: exp.name.clone(),
         seeds: exp.seeds.clone(),
-        calibration: cal,
+        calibration: cals.into_iter().next().map(|(_, c)| c),
         arms,
     };
+    outputs::write_csv(&out.join("timing.csv"), &timing)?;
     let rows: Vec<ComparisonRow> = c.arms.iter().map(ArmResult::row).collect();
     outputs::write_csv(&out.join("comparison.csv"), &rows)?;
     files::write_atomic(&out.join("comparison.md"), c.markdown().as_bytes())?;

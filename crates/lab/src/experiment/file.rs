@@ -9,10 +9,11 @@ use crate::calibration::params_file::{self as boat_params, BoatParamsError};
 use crate::calibration::{CalibrationError, DesignSettings};
 use crate::family::Family;
 use crate::files::{self, FileError};
-use crate::learning::LearningParams;
+use crate::learning::{LearnOn, LearningParams};
 use crate::outputs::OutputError;
 use crate::vetting::{VetError, VetSettings};
 use gaitlab_boat::BoatParams;
+use gaitlab_core::execution::Controller;
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::task::TaskParams;
 use gaitlab_core::urdf::UrdfError;
@@ -31,6 +32,12 @@ pub struct ExperimentFile {
     pub seeds: Vec<u64>,
     /// Episodes per run. Default 90 (the paper keeps the rules after the 90th episode).
     pub episodes: usize,
+    /// Where the `episodes` run: `boat` (default, the paper) or `physics` (the nominal
+    /// physics robot, from scratch; docs/transfer.md).
+    pub learn_on: LearnOn,
+    /// Episodes that continue every learned rule set on the nominal physics robot before
+    /// it is written and vetted (fine-tuning, K). Default 0.
+    pub fine_tune_episodes: usize,
     /// Robot description, relative to the experiment file. Default: the embedded
     /// `models/oct1b.urdf`.
     pub urdf: Option<PathBuf>,
@@ -42,6 +49,10 @@ pub struct ExperimentFile {
     pub boat: BoatParams,
     /// Arena and episode rules.
     pub task: TaskParams,
+    /// How the robot's low-level controller executes a command (`[controller]`): the
+    /// boat learns, the physics model vets and deploy drives the servos under it.
+    /// Default: simultaneous, full-speed stroke (the paper).
+    pub controller: Controller,
     /// Physics model the rule sets are vetted on.
     pub physics: PhysicsParams,
     /// How the learned rule sets are vetted.
@@ -85,6 +96,18 @@ pub struct Arm {
     /// that the boat is no more certain than it is right. Default false.
     #[serde(default)]
     pub noise_from_residuals: bool,
+    /// The arm's controller (`[arm.controller]`); a calibrated arm is calibrated under
+    /// it. Default: the experiment's `[controller]`.
+    #[serde(default)]
+    pub controller: Option<Controller>,
+    /// The arm's `episodes`, `learn_on` and `fine_tune_episodes`. Default: the
+    /// experiment's.
+    #[serde(default)]
+    pub episodes: Option<usize>,
+    #[serde(default)]
+    pub learn_on: Option<LearnOn>,
+    #[serde(default)]
+    pub fine_tune_episodes: Option<usize>,
 }
 
 /// A sweep of one `--set` parameter: the learned rule sets are vetted once per value.
@@ -103,11 +126,14 @@ impl Default for ExperimentFile {
             name: "experiment".into(),
             seeds: (1..=10).collect(),
             episodes: 90,
+            learn_on: LearnOn::Boat,
+            fine_tune_episodes: 0,
             urdf: None,
             trajectory_episodes: Vec::new(),
             classifier: ClassifierParams::default(),
             boat: BoatParams::default(),
             task: TaskParams::default(),
+            controller: Controller::default(),
             physics: PhysicsParams::default(),
             vet: VetSettings::default(),
             set: Overrides::default(),
@@ -264,6 +290,12 @@ impl ExperimentFile {
             if let Some(b) = &arm.boat {
                 b.validate().map_err(|e| format!("{at}.{e}"))?;
             }
+            if let Some(c) = &arm.controller {
+                c.validate().map_err(|e| format!("{at}.{e}"))?;
+            }
+            if arm.episodes == Some(0) {
+                return Err(format!("{at}.episodes must be at least 1"));
+            }
             if arm.noise_from_residuals && !arm.calibrate {
                 return Err(format!(
                     "{at}.noise_from_residuals needs calibrate = true (the residuals come from the calibration)"
@@ -279,6 +311,7 @@ impl ExperimentFile {
             classifier: self.classifier.clone(),
             boat: self.boat.clone(),
             task: self.task.clone(),
+            controller: self.controller.clone(),
         }
     }
 

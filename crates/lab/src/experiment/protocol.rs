@@ -5,13 +5,15 @@ use std::path::Path;
 
 use crate::experiment::family::run_family;
 use crate::experiment::file::{ExperimentError, ExperimentFile};
-use crate::experiment::summary::ExperimentResult;
+use crate::experiment::summary::{ExperimentResult, WallTime};
 use crate::experiment::sweep::{run_sweep, write_sweep};
 use crate::experiment::transfer::Transfer;
 use crate::experiment::transfer::{to_transfers, vet_all};
 use crate::files::{self};
+use std::time::Instant;
+
 use crate::learning::RunSummary;
-use crate::learning::{learn, LearningRun};
+use crate::learning::{fine_tune, learn, learn_on, LearnOn, LearningRun};
 use crate::outputs::{self, OutputError};
 use crate::parallel::parallel_map;
 use crate::ruleset::RuleSetFile;
@@ -20,16 +22,32 @@ use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::urdf::{self};
 use gaitlab_plot::{self as plot, Trajectory};
 
-/// The learning part of the protocol: one run per seed, in parallel, no outputs.
+/// The learning part of the protocol: one run per seed, in parallel, no outputs. Runs
+/// that learn on physics (`learn_on = "physics"`) or are fine-tuned there use the
+/// nominal robot `target`, executing commands under the experiment's controller.
 pub fn learn_all(
     exp: &ExperimentFile,
     robot: &RobotSpec,
+    target: &PhysicsTarget,
     on_episode: &(dyn Fn() + Sync),
-) -> Vec<LearningRun> {
+) -> Result<Vec<LearningRun>, ExperimentError> {
     let params = exp.learning_params();
+    let physics = || -> Result<_, ExperimentError> {
+        Ok(target.model()?.with_controller(params.controller.clone()))
+    };
     parallel_map(&exp.seeds, &|&seed| {
-        learn(robot, &params, seed, exp.episodes, &mut |_| on_episode())
+        let tick = &mut |_: &_| on_episode();
+        let run = match exp.learn_on {
+            LearnOn::Boat => learn(robot, &params, seed, exp.episodes, tick),
+            LearnOn::Physics => learn_on(&mut physics()?, &params, seed, exp.episodes, tick)?,
+        };
+        Ok(match exp.fine_tune_episodes {
+            0 => run,
+            k => fine_tune(run, &mut physics()?, k, tick)?,
+        })
     })
+    .into_iter()
+    .collect()
 }
 
 /// Progress callbacks of [`run`]: after every episode of every learning run, and after
@@ -55,16 +73,18 @@ pub fn run(
     // Read once: the boat's robot spec and the physics model both come from this text.
     let (urdf_xml, urdf_label) = gaitlab_core::oct1b::urdf_text_or_embedded(exp.urdf.as_deref())?;
     let robot = urdf::robot_from_str(&urdf_xml, &urdf_label)?;
-    if exp.vet.enabled {
-        PhysicsTarget {
-            urdf_xml: &urdf_xml,
-            urdf_label: &urdf_label,
-            overrides: &exp.set,
-            physics: &exp.physics,
-        }
-        .model()?;
+    let nominal = PhysicsTarget {
+        urdf_xml: &urdf_xml,
+        urdf_label: &urdf_label,
+        overrides: &exp.set,
+        physics: &exp.physics,
+    };
+    if exp.vet.enabled || exp.learn_on == LearnOn::Physics || exp.fine_tune_episodes > 0 {
+        nominal.model()?;
     }
-    let runs = learn_all(exp, &robot, progress.on_episode);
+    let started = Instant::now();
+    let runs = learn_all(exp, &robot, &nominal, progress.on_episode)?;
+    let learning_s = started.elapsed().as_secs_f64();
     let (summaries, rule_sets) = write_runs(exp, &runs, &urdf_label, out)?;
     let trajs: Vec<Trajectory> = runs
         .iter()
@@ -78,6 +98,7 @@ pub fn run(
     let mut transfers = Vec::new();
     let mut sweep = Vec::new();
     let mut family = Vec::new();
+    let mut vetting_s = 0.0;
     if exp.vet.enabled {
         let per_pass = (exp.seeds.len() * exp.vet.trials * exp.task.max_steps) as u64;
         let passes = 1
@@ -90,6 +111,7 @@ pub fn run(
             overrides: &exp.set,
             physics: &exp.physics,
         };
+        let started = Instant::now();
         transfers = vet_nominal(exp, &rule_sets, &target, out, progress.on_command)?;
         if let Some(sw) = &exp.sweep {
             sweep = run_sweep(exp, sw, &rule_sets, &target, out, progress.on_command)?;
@@ -97,6 +119,7 @@ pub fn run(
         if let Some(fam) = &exp.family {
             family = run_family(exp, fam, &rule_sets, &target, out, progress.on_command)?;
         }
+        vetting_s = started.elapsed().as_secs_f64();
     }
     let result = ExperimentResult {
         name: exp.name.clone(),
@@ -105,6 +128,10 @@ pub fn run(
         transfers,
         sweep,
         family,
+        wall: WallTime {
+            learning_s,
+            vetting_s,
+        },
     };
     write_summary(exp, &result, &trajs, out)?;
     if let Some(sw) = &exp.sweep {

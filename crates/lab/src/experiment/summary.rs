@@ -57,6 +57,16 @@ pub struct ExperimentResult {
     pub sweep: Vec<SweepRow>,
     /// The vetting on each robot of the perturbed family (empty without one).
     pub family: Vec<FamilyVet>,
+    /// What the run cost on this machine (never written to a reproducible output).
+    pub wall: WallTime,
+}
+
+/// Wall-clock cost of an experiment's parts, s: learning (boat, physics and
+/// fine-tuning episodes) and vetting (nominal, sweep and family).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct WallTime {
+    pub learning_s: f64,
+    pub vetting_s: f64,
 }
 
 fn opt(v: Option<usize>) -> String {

@@ -9,6 +9,7 @@ use crate::provenance::{sha256_hex, Hashed};
 use crate::vetting::settings::SCHEMA;
 use gaitlab_core::action::N_LEGS;
 use gaitlab_core::body::Observation;
+use gaitlab_core::execution::Controller;
 use gaitlab_core::history::StepRecord;
 use gaitlab_core::task::TaskParams;
 use gaitlab_lcs::episode::Mode;
@@ -29,6 +30,10 @@ pub struct VetParameters {
     pub trials: usize,
     /// Seed of the trials' random streams.
     pub seed: u64,
+    /// How the robot's controller executed the commands (the rule set's own): deploy
+    /// runs this one. Absent in reports older than the field: simultaneous.
+    #[serde(default)]
+    pub controller: Controller,
 }
 
 impl VetParameters {
@@ -214,6 +219,7 @@ impl VetReport {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use gaitlab_core::execution::Execution;
 
     #[test]
     fn parameter_hash_changes_with_any_parameter() {
@@ -224,6 +230,7 @@ mod tests {
             mode: Mode::Learning,
             trials: 1,
             seed: 1,
+            controller: Controller::default(),
         };
         let h = p.sha256();
         assert_eq!(h, p.clone().sha256());
@@ -232,6 +239,12 @@ mod tests {
         assert_ne!(q.sha256(), h);
         let mut q = p.clone();
         q.overrides.leg_scale = Some(1.1);
+        assert_ne!(q.sha256(), h);
+        let mut q = p.clone();
+        q.controller.execution = Execution::LandSweepLift;
+        assert_ne!(q.sha256(), h);
+        let mut q = p.clone();
+        q.controller.stroke_speed = 0.5;
         assert_ne!(q.sha256(), h);
         let mut q = p;
         q.mode = Mode::Frozen;

@@ -129,6 +129,7 @@ pub fn vet_with_boat(
         mode: settings.mode,
         trials: settings.trials,
         seed,
+        controller: rules.params.controller.clone(),
     };
     let report = VetReport {
         schema: SCHEMA.into(),
@@ -166,7 +167,10 @@ fn run_trial(
     on_command: &(dyn Fn() + Sync),
 ) -> Result<(TrialReport, Vec<VetStep>), VetError> {
     let mut system = rules.system().map_err(VetError::RuleSet)?;
-    let mut model = target.model()?;
+    // The rule set is vetted under the controller it learned under.
+    let mut model = target
+        .model()?
+        .with_controller(rules.params.controller.clone());
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let stream = (trial - 1) as u64;
     rng.set_stream(stream);
