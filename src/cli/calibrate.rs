@@ -52,6 +52,12 @@ pub struct CalibrateArgs {
     /// (0: none).
     #[arg(long, default_value_t = 200, value_name = "N")]
     pub bootstrap: usize,
+    /// Also measure N random moves between stable stances (every phase's support at
+    /// least --min-margin inside) and write the measured motion table: the boat then
+    /// moves every move whose power-stroke signature was measured as measured, the rest
+    /// by the fitted linear form (docs/transfer.md). 0: the linear boat only.
+    #[arg(long = "table-moves", default_value_t = 0, value_name = "N")]
+    pub table_moves: usize,
     /// The parameter file to write [default: results/calibration/boat-params.toml];
     /// calibration.csv and calibration.svg go beside it.
     #[arg(long, value_name = "FILE")]
@@ -69,6 +75,7 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
         seed: a.seed,
         min_margin: a.min_margin,
         bootstrap: a.bootstrap,
+        table_moves: a.table_moves,
     };
     // The lab names the setting (`calibration.transitions`); the user typed a flag.
     settings.validate().map_err(|e| {
@@ -96,7 +103,11 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
             .join("calibration")
             .join("boat-params.toml")
     });
-    let pb = progress(settings.transitions as u64, a.progress.quiet, "transitions");
+    let pb = progress(
+        (settings.transitions + settings.table_moves) as u64,
+        a.progress.quiet,
+        "moves",
+    );
     pb.set_message("calibrating the boat on physics");
     let started = Instant::now();
     let (c, record) = calibration::run(&target, &base, &settings, &controller, &|| pb.inc(1))?;

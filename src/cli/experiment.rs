@@ -38,12 +38,60 @@ pub struct ExperimentArgs {
     /// replaces the experiment's `[boat]` table (arms that name their own keep them).
     #[arg(long = "boat-params", value_name = "FILE")]
     pub boat_params: Option<PathBuf>,
+    /// Run these seeds instead of the file's `seeds`: a range `11-40`, a list `1,4,7`,
+    /// or both `1-3,9`. The outputs record them as the file's seeds would be.
+    #[arg(long, value_name = "SEEDS", value_parser = parse_seeds)]
+    pub seeds: Option<Seeds>,
     #[command(flatten)]
     pub progress: QuietArgs,
 }
 
+/// The seeds of `--seeds`, in the order given.
+#[derive(Clone, Debug)]
+pub struct Seeds(pub Vec<u64>);
+
+/// `--seeds`: comma-separated seeds and inclusive ranges `A-B`, each seed once.
+fn parse_seeds(text: &str) -> Result<Seeds, String> {
+    let mut seeds = Vec::new();
+    for part in text.split(',').map(str::trim) {
+        let number = |s: &str| {
+            s.trim()
+                .parse::<u64>()
+                .map_err(|_| format!("{s:?} is not a seed (a whole number ≥ 0) in {text:?}"))
+        };
+        match part.split_once('-') {
+            Some((a, b)) => {
+                let (a, b) = (number(a)?, number(b)?);
+                if a > b {
+                    return Err(format!("range {part:?} runs backwards"));
+                }
+                if b - a >= MAX_SEEDS {
+                    return Err(format!("range {part:?} has more than {MAX_SEEDS} seeds"));
+                }
+                seeds.extend(a..=b);
+            }
+            None => seeds.push(number(part)?),
+        }
+        if seeds.len() as u64 > MAX_SEEDS {
+            return Err(format!("more than {MAX_SEEDS} seeds"));
+        }
+    }
+    let mut sorted = seeds.clone();
+    sorted.sort_unstable();
+    if let Some(w) = sorted.windows(2).find(|w| w[0] == w[1]) {
+        return Err(format!("seed {} is given twice", w[0]));
+    }
+    Ok(Seeds(seeds))
+}
+
+/// Most seeds one `--seeds` may name (each is a learning run and its vettings).
+const MAX_SEEDS: u64 = 10_000;
+
 pub fn run(a: ExperimentArgs) -> Result<()> {
     let mut exp = ExperimentFile::load(&a.file)?;
+    if let Some(Seeds(seeds)) = &a.seeds {
+        exp.seeds.clone_from(seeds);
+    }
     exp.set = exp.set.merged(&Overrides::parse(&a.set)?);
     if let Some(b) = &a.boat_params {
         exp.boat = boat_params::load_params(b)?;
@@ -53,7 +101,7 @@ pub fn run(a: ExperimentArgs) -> Result<()> {
         .clone()
         .unwrap_or_else(|| Path::new("results").join(&exp.name));
     let pb = progress(
-        (exp.seeds.len() * exp.episodes) as u64,
+        (exp.seeds.len() * (exp.episodes + exp.fine_tune_episodes)) as u64,
         a.progress.quiet,
         "episodes",
     );

@@ -2,16 +2,18 @@
 //! [`gaitlab_core::body::Body`], with its parameters and optional noise.
 //!
 //! Files: `params` (p, q, c_v, c_θ and the options), `noise` (per-step noise and
-//! per-episode randomization), `model` (eqs 16-25 and the `Body`). Dependencies run one
-//! way: model -> params -> noise.
+//! per-episode randomization), `table` (the measured motion table, a minimal model fitted
+//! to physics), `model` (eqs 16-25 and the `Body`). Dependencies run one way:
+//! model -> params -> {noise, table}.
 
 pub mod model;
 pub mod noise;
 pub mod params;
+pub mod table;
 
 pub use model::{
-    advance, motion, motion_of_counts, move_motion, side_force, stroke_counts, transition_supports,
-    BoatModel, BoatMotion, BoatStep, SideCounts,
+    advance, motion, motion_of_counts, move_motion, predict, side_force, stroke_counts,
+    transition_supports, BoatModel, BoatMotion, BoatStep, SideCounts,
 };
 pub use noise::BoatNoise;
 pub use params::{BoatParams, Support, TurnConvention};

@@ -16,6 +16,7 @@ use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::params::{BoatParams, Support, TurnConvention};
+use crate::table::{move_key, MotionEntry, MotionIndex};
 use gaitlab_core::action::{Command, Leg, LegAction, N_LEGS};
 use gaitlab_core::body::{Body, Observation, Pose};
 use gaitlab_core::execution::{phases, Controller, Execution, PhaseKind};
@@ -113,6 +114,32 @@ pub fn move_motion(
     motion_of_counts(stroke_counts(execution, from, to), params)
 }
 
+/// The boat's motion for the move `from → to` under `execution`, without noise: the
+/// measured table's entry for the stroke's key if `params.table` holds it (`index` is its
+/// index), else eqs 16–22; with the sideways displacement (cm; the linear form has none)
+/// and the entry used. `f` and `m` are eqs 19–20's either way.
+pub fn predict<'a>(
+    params: &'a BoatParams,
+    index: &MotionIndex,
+    execution: Execution,
+    from: &Command,
+    to: &Command,
+) -> (BoatMotion, f64, Option<&'a MotionEntry>) {
+    let counts = stroke_counts(execution, from, to);
+    let mut m = motion_of_counts(counts, params);
+    if params.table.is_empty() {
+        return (m, 0.0, None);
+    }
+    match index.get(&params.table, move_key(counts)) {
+        Some(e) => {
+            m.dv_cm = e.dv_cm;
+            m.dtheta_deg = e.dtheta_deg;
+            (m, e.lateral_cm, Some(e))
+        }
+        None => (m, 0.0, None),
+    }
+}
+
 /// Eqs (19)–(22) from the (left, right) transition counts.
 pub fn motion_of_counts(counts: [SideCounts; 2], params: &BoatParams) -> BoatMotion {
     let fl = side_force(counts[0], params.p, params.q);
@@ -165,6 +192,8 @@ pub struct BoatModel {
     episode: BoatParams,
     noise_rng: ChaCha8Rng,
     margins: MarginTable,
+    /// The measured table of the given parameters, indexed.
+    index: MotionIndex,
     controller: Controller,
     command: Command,
     pose: Pose,
@@ -182,6 +211,7 @@ impl BoatModel {
     /// A boat for the run `seed`: its noise stream is seeded by `noise.seed` or else by
     /// the run's seed.
     pub fn for_run(robot: RobotSpec, params: BoatParams, seed: u64) -> Self {
+        let given_table = params.table.clone();
         let mut noise_rng = ChaCha8Rng::seed_from_u64(params.noise.seed.unwrap_or(seed));
         noise_rng.set_stream(NOISE_STREAM);
         BoatModel {
@@ -189,6 +219,7 @@ impl BoatModel {
             episode: params,
             noise_rng,
             margins: MarginTable::new(robot),
+            index: MotionIndex::new(&given_table),
             controller: Controller::default(),
             command: Command::STANDING,
             pose: Pose::default(),
@@ -289,14 +320,28 @@ impl BoatModel {
                 margin,
             };
         }
-        let mut m = move_motion(execution, &self.command, to, &self.episode);
+        let (mut m, lateral_cm, entry) =
+            predict(&self.episode, &self.index, execution, &self.command, to);
         let heading = self.pose.theta;
-        let mut lateral_m = 0.0;
-        if self.given.noise.has_step_noise() {
-            let n = self.given.noise.draw_step(&mut self.noise_rng);
+        let mut lateral_m = lateral_cm / 100.0;
+        let noise = &self.given.noise;
+        if noise.has_step_noise() {
+            let n = match entry {
+                // Only what the measured entry does not predict: its own spread.
+                Some(e) => {
+                    let s = noise.table_spread;
+                    crate::noise::draw(
+                        &mut self.noise_rng,
+                        s * e.sd_dv_cm,
+                        s * e.sd_lateral_cm,
+                        s * e.sd_dtheta_deg,
+                    )
+                }
+                None => noise.draw_step(&mut self.noise_rng),
+            };
             m.dv_cm += n.dv_cm;
             m.dtheta_deg += n.dtheta_deg;
-            lateral_m = n.lateral_cm / 100.0;
+            lateral_m += n.lateral_cm / 100.0;
         }
         self.pose = advance(self.pose, &m);
         if lateral_m != 0.0 {
@@ -731,5 +776,39 @@ mod tests {
         // A phase's support (legs lifted before the stroke, or not yet landed) can be
         // weaker than the end's.
         assert!(only_final > 0 && both > 0, "{only_final} {both}");
+    }
+
+    #[test]
+    fn a_measured_table_moves_the_moves_it_holds_and_leaves_the_rest_to_eqs_16_to_22() {
+        use crate::table::{build_table, MeasuredMove};
+        // Example 1 (all eight legs push back from standing): key ((4, 0), (4, 0)).
+        let ex1: Command = "22222222".parse().unwrap();
+        let key = move_key(stroke_counts(
+            Execution::Simultaneous,
+            &Command::STANDING,
+            &ex1,
+        ));
+        assert_eq!(key, ((4, 0), (4, 0)));
+        let table = build_table(&[MeasuredMove {
+            key,
+            dv_cm: 3.0,
+            lateral_cm: 0.5,
+            dtheta_deg: 1.0,
+        }]);
+        let params = BoatParams {
+            table,
+            ..BoatParams::default()
+        };
+        let mut b = BoatModel::new(RobotSpec::oct1b(), params.clone());
+        b.place(Command::STANDING, Pose::default());
+        let s = b.step(&ex1);
+        assert_eq!((s.motion.dv_cm, s.motion.dtheta_deg), (3.0, 1.0));
+        // Forward 3 cm along the old heading, 0.5 cm to its left.
+        assert!((s.pose.x - 0.03).abs() < 1e-12 && (s.pose.y - 0.005).abs() < 1e-12);
+        // A key the table lacks: the linear form, as without a table.
+        let other: Command = "22221111".parse().unwrap();
+        b.place(Command::STANDING, Pose::default());
+        let linear = motion(&Command::STANDING, &other, &BoatParams::default());
+        assert_eq!(b.step(&other).motion, linear);
     }
 }

@@ -40,6 +40,12 @@ pub struct BoatNoise {
     /// Seed of the noise stream. Default: the run's seed (stream 1 of it; learning uses
     /// stream 0).
     pub seed: Option<u64>,
+    /// Per-step noise on a move the measured table (`[[boat.table]]`) holds: Gaussian,
+    /// with that entry's own measured spread times this (0: none, 1: as measured), on
+    /// forward, sideways and rotation. The `*_sd_*` values above then apply only to the
+    /// moves the table does not hold: noise only on what the model cannot predict.
+    /// Default 0.
+    pub table_spread: f64,
 }
 
 /// One episode's draw of the randomized parameters.
@@ -68,7 +74,10 @@ impl BoatNoise {
 
     /// Some per-step noise is on.
     pub fn has_step_noise(&self) -> bool {
-        self.dv_sd_cm != 0.0 || self.dtheta_sd_deg != 0.0 || self.lateral_sd_cm != 0.0
+        self.dv_sd_cm != 0.0
+            || self.dtheta_sd_deg != 0.0
+            || self.lateral_sd_cm != 0.0
+            || self.table_spread != 0.0
     }
 
     /// Some per-episode randomization is on.
@@ -86,6 +95,7 @@ impl BoatNoise {
             ("dv_sd_cm", self.dv_sd_cm),
             ("dtheta_sd_deg", self.dtheta_sd_deg),
             ("lateral_sd_cm", self.lateral_sd_cm),
+            ("table_spread", self.table_spread),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!(
@@ -146,20 +156,31 @@ impl BoatNoise {
 
     /// Draw one step's motion noise. Draws nothing when per-step noise is off.
     pub fn draw_step(&self, rng: &mut ChaCha8Rng) -> StepNoise {
-        let mut gauss = |sd: f64| {
-            if sd == 0.0 {
-                0.0
-            } else {
-                Normal::new(0.0, sd)
-                    .expect("validated: sd finite and >= 0")
-                    .sample(rng)
-            }
-        };
-        StepNoise {
-            dv_cm: gauss(self.dv_sd_cm),
-            lateral_cm: gauss(self.lateral_sd_cm),
-            dtheta_deg: gauss(self.dtheta_sd_deg),
+        draw(rng, self.dv_sd_cm, self.lateral_sd_cm, self.dtheta_sd_deg)
+    }
+}
+
+/// Gaussian noise with these standard deviations (cm, cm, degrees; each finite, ≥ 0);
+/// a zero draws nothing from the stream.
+pub fn draw(
+    rng: &mut ChaCha8Rng,
+    dv_sd_cm: f64,
+    lateral_sd_cm: f64,
+    dtheta_sd_deg: f64,
+) -> StepNoise {
+    let mut gauss = |sd: f64| {
+        if sd == 0.0 {
+            0.0
+        } else {
+            Normal::new(0.0, sd)
+                .expect("validated: sd finite and >= 0")
+                .sample(rng)
         }
+    };
+    StepNoise {
+        dv_cm: gauss(dv_sd_cm),
+        lateral_cm: gauss(lateral_sd_cm),
+        dtheta_deg: gauss(dtheta_sd_deg),
     }
 }
 

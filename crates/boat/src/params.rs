@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::noise::BoatNoise;
+use crate::table::MotionEntry;
 
 /// Which way a positive moment turns the body.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -61,6 +62,11 @@ pub struct BoatParams {
     /// paper's deterministic boat (and then not written to outputs).
     #[serde(skip_serializing_if = "BoatNoise::is_off")]
     pub noise: BoatNoise,
+    /// The measured motion table (`[[boat.table]]`, written by `gaitlab calibrate
+    /// --model table`): a move whose key it holds moves as measured on the physics
+    /// model; any other move by eqs 16–22. Default: empty, the paper's linear boat.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub table: Vec<MotionEntry>,
 }
 
 impl Default for BoatParams {
@@ -74,6 +80,7 @@ impl Default for BoatParams {
             min_margin: 1e-6,
             support: Support::Final,
             noise: BoatNoise::default(),
+            table: Vec::new(),
         }
     }
 }
@@ -95,6 +102,7 @@ impl BoatParams {
                 return Err(format!("boat.{name} must be finite, got {v}"));
             }
         }
-        self.noise.validate()
+        self.noise.validate()?;
+        crate::table::validate(&self.table)
     }
 }

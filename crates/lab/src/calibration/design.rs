@@ -34,6 +34,14 @@ pub struct DesignSettings {
     pub min_margin: f64,
     /// Bootstrap resamples for the parameters' uncertainty (0: none). Default 200.
     pub bootstrap: usize,
+    /// Random moves measured for the measured motion table (docs/transfer.md), 0 for
+    /// none. Default 0: the linear boat only.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub table_moves: usize,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 impl Default for DesignSettings {
@@ -43,6 +51,7 @@ impl Default for DesignSettings {
             seed: 1,
             min_margin: 0.02,
             bootstrap: 200,
+            table_moves: 0,
         }
     }
 }
@@ -60,6 +69,13 @@ impl DesignSettings {
             return Err(format!(
                 "calibration.bootstrap must be at most 100000, got {}",
                 self.bootstrap
+            ));
+        }
+        if self.table_moves > crate::calibration::table::MAX_TABLE_MOVES {
+            return Err(format!(
+                "calibration.table_moves must be at most {}, got {}",
+                crate::calibration::table::MAX_TABLE_MOVES,
+                self.table_moves
             ));
         }
         if !(self.min_margin.is_finite() && self.min_margin >= 0.0) {

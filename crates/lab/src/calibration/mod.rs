@@ -13,15 +13,17 @@
 //! sum of each channel's squared residuals over its sum of squared measurements.
 //!
 //! Files: `design` (the transitions), `measure` (on physics), `fit` (least squares and
-//! bootstrap), `residuals` (the result and where the fit fails), `params_file` (the
-//! `--boat-params` file calibration writes and learning reads). The dependencies run one
-//! way: params_file -> residuals -> fit -> measure -> design.
+//! bootstrap), `table` (the measured motion table, a minimal model beyond the linear
+//! form, with held-out statistics), `residuals` (the result and where the fit fails),
+//! `params_file` (the `--boat-params` file calibration writes and learning reads). The
+//! dependencies run one way: params_file -> residuals -> {fit, table} -> measure -> design.
 
 pub mod design;
 pub mod fit;
 pub mod measure;
 pub mod params_file;
 pub mod residuals;
+pub mod table;
 
 pub use design::{design, side_threshold, DesignSettings, Transition};
 pub use fit::{bootstrap, fit, Fit, Sample, Spread, Uncertainty};
@@ -73,6 +75,18 @@ pub fn run(
     let measured = measure(target, &transitions, controller, on_done)?;
     let mut c = calibrate(&measured, base);
     c.uncertainty = bootstrap(&measured, base, settings.bootstrap, settings.seed);
+    if settings.table_moves > 0 {
+        let (entries, fit) = table::measure_table(
+            target,
+            &robot,
+            controller,
+            &c.params,
+            (settings.table_moves, settings.min_margin, settings.seed),
+            on_done,
+        )?;
+        c.params.table = entries;
+        c.table_fit = Some(fit);
+    }
     let record = CalibrationRecord {
         gaitlab_version: env!("CARGO_PKG_VERSION").into(),
         urdf: Hashed {
@@ -90,6 +104,7 @@ pub fn run(
         fit: c.fit,
         residuals: c.residuals.clone(),
         uncertainty: c.uncertainty.clone(),
+        table_fit: c.table_fit.clone(),
     };
     Ok((c, record))
 }

@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 use crate::calibration::design::DesignSettings;
 use crate::calibration::fit::{Fit, Uncertainty};
 use crate::calibration::residuals::{Calibration, Residuals, TransitionRow};
+use crate::calibration::table::TableFit;
 use crate::files::{self, FileError};
 use crate::provenance::Hashed;
 use gaitlab_boat::BoatParams;
@@ -40,6 +41,9 @@ pub struct CalibrationRecord {
     /// Bootstrap spread of p, c_v, c_θ.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub uncertainty: Option<Uncertainty>,
+    /// The measured table's held-out statistics, when the file has a table.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub table_fit: Option<TableFit>,
 }
 
 /// A boat parameter file.

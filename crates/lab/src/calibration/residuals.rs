@@ -10,6 +10,7 @@ use gaitlab_core::stats::{mean_abs, rms};
 use crate::calibration::design::side_threshold;
 use crate::calibration::fit::{fit, fit_samples, Fit, Uncertainty};
 use crate::calibration::measure::Measurement;
+use crate::calibration::table::TableFit;
 
 /// One transition's row in the calibration report (`calibration.csv`, `[[transition]]`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -78,6 +79,8 @@ pub struct Calibration {
     pub rows: Vec<TransitionRow>,
     /// Bootstrap spread of the fitted parameters ([`run`] fills it in).
     pub uncertainty: Option<Uncertainty>,
+    /// The measured table's statistics, when one was measured (`params.table` holds it).
+    pub table_fit: Option<TableFit>,
 }
 
 fn kind(f: f64, m: f64) -> &'static str {
@@ -200,6 +203,7 @@ pub fn calibrate(measurements: &[Measurement], base: &BoatParams) -> Calibration
         residuals,
         rows,
         uncertainty: None,
+        table_fit: None,
     }
 }
 
@@ -252,6 +256,10 @@ impl Calibration {
                 u.c_theta.ci95[0],
                 u.c_theta.ci95[1]
             ));
+        }
+        if let Some(t) = &self.table_fit {
+            s.push('\n');
+            s.push_str(&t.markdown());
         }
         s
     }

@@ -138,6 +138,11 @@ pub fn arm_boat(
         b.q = c.params.q;
         b.c_v = c.params.c_v;
         b.c_theta = c.params.c_theta;
+        b.table = if arm.measured_table {
+            c.params.table.clone()
+        } else {
+            Vec::new()
+        };
         if arm.noise_from_residuals {
             b.noise.dv_sd_cm = c.residuals.rms_error_dv_cm;
             b.noise.dtheta_sd_deg = c.residuals.rms_error_dtheta_deg;

@@ -96,6 +96,10 @@ pub struct Arm {
     /// that the boat is no more certain than it is right. Default false.
     #[serde(default)]
     pub noise_from_residuals: bool,
+    /// With `calibrate`: learn on the measured motion table too (the calibration measures
+    /// `calibration.table_moves` random moves; docs/transfer.md). Default false.
+    #[serde(default)]
+    pub measured_table: bool,
     /// The arm's controller (`[arm.controller]`); a calibrated arm is calibrated under
     /// it. Default: the experiment's `[controller]`.
     #[serde(default)]
@@ -295,6 +299,11 @@ impl ExperimentFile {
             }
             if arm.episodes == Some(0) {
                 return Err(format!("{at}.episodes must be at least 1"));
+            }
+            if arm.measured_table && !(arm.calibrate && self.calibration.table_moves > 0) {
+                return Err(format!(
+                    "{at}.measured_table needs calibrate = true and calibration.table_moves > 0 (the table is measured by the calibration)"
+                ));
             }
             if arm.noise_from_residuals && !arm.calibrate {
                 return Err(format!(
