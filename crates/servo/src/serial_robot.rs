@@ -1,19 +1,27 @@
 //! OCT1-b on 16 Dynamixel X-series servos (Protocol 2.0) as a [`Body`]: the controller
-//! side of the bus. Every command: targets checked against the hardware map's limits
-//! before anything is sent; one Sync Write of the 16 goal positions; Sync Reads of the
-//! present positions until the servos are within tolerance or the move times out; one
-//! Sync Read of present current, velocity and position (addresses 126..136, contiguous).
-//! The measured angles are the sensor vector X, as on the paper's robot. A present
-//! current over its joint's limit, or a servo that does not answer after the map's
-//! retries, stops the robot: torque off, an error naming the joint or servo.
+//! side of the bus. A command is executed as its phases under the robot's controller
+//! ([`Controller`], docs/transfer.md; one phase when simultaneous), starting from the
+//! configuration last commanded (a reset, whose starting point is unknown, is one phase).
+//! Every phase's targets are checked against the hardware map's limits before anything
+//! is sent. Then, per phase: one Sync Write of the 16 goal positions (the phase's
+//! Table 1 command); Sync Reads of the present positions until the servos are within
+//! tolerance or the phase's move timeout. After the last phase, one Sync Read of present
+//! current, velocity and position (addresses 126..136, contiguous). The measured angles
+//! are the sensor vector X, as on the paper's robot. A present current over its joint's
+//! limit, or a servo that does not answer after the map's retries, stops the robot:
+//! torque off, an error naming the joint or servo.
+//!
+//! The bus runs every joint at the servos' full speed: a controller with a slower power
+//! stroke (`stroke_speed` below 1) is refused when it is given to the robot, before any
+//! byte is sent, rather than executed at a speed it was not vetted at.
 //!
 //! The bytes go through a [`Link`]: a serial port on hardware, or an in-memory bus in
-//! tests ([`crate::link::LoopbackLink`]). Torque is switched off when the robot is dropped, whatever
-//! the exit path.
+//! tests ([`crate::link::LoopbackLink`]). Torque is switched off when the robot is dropped,
+//! whatever the exit path (unless it never sent a byte, so never switched it on).
 
 use std::time::{Duration, Instant};
 
-use rand::{RngCore, SeedableRng};
+use rand::RngCore;
 
 use crate::hardware::{HardwareMap, JointMap, TargetError};
 use crate::link::Link;
@@ -22,6 +30,7 @@ use dynamixel_p2::{
 };
 use gaitlab_core::action::{Command, N_JOINTS, N_LEGS};
 use gaitlab_core::body::{Body, Observation, Pose};
+use gaitlab_core::execution::Controller;
 use gaitlab_core::robot::RobotSpec;
 
 /// Why the robot stopped.
@@ -53,6 +62,11 @@ pub enum SerialError {
         joint: String,
         error: String,
     },
+    /// The controller does not validate (the message names the field).
+    #[error("{0}")]
+    Controller(String),
+    #[error("controller.stroke_speed = {speed}: the servo bus does not slow the stroke yet (every joint moves at the servos' full speed); only stroke_speed = 1 can be deployed")]
+    StrokeSpeed { speed: f64 },
     #[error("serial link: {0}")]
     Io(#[from] std::io::Error),
     #[error("cannot encode a packet: {0}")]
@@ -63,16 +77,32 @@ pub enum SerialError {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Cycle {
     pub command: Command,
+    /// The targets sent, one goal-position Sync Write each, in order (the command's
+    /// phases; the last is the command).
+    pub phases: Vec<Command>,
     /// Measured joint angles, degrees, sensor order.
     pub angles_deg: [f64; N_JOINTS],
     /// Present currents, mA, sensor order.
     pub currents_ma: [f64; N_JOINTS],
-    /// Position polls until the targets were reached (or the timeout).
+    /// Position polls until the targets were reached (or the timeout), all phases.
     pub polls: u32,
-    /// The servos reached their targets before the move timeout.
+    /// The servos reached every phase's targets before its move timeout.
     pub reached: bool,
     /// Wall time of the cycle.
     pub duration: Duration,
+}
+
+/// Whether the bus can execute commands as `controller` does: it validates, and its
+/// stroke runs at full speed (the bus sets no Profile Velocity, so every joint moves at
+/// the servos' own speed; a slower stroke would be vetted and deployed differently).
+pub fn check_controller(controller: &Controller) -> Result<(), SerialError> {
+    controller.validate().map_err(SerialError::Controller)?;
+    if controller.stroke_speed != 1.0 {
+        return Err(SerialError::StrokeSpeed {
+            speed: controller.stroke_speed,
+        });
+    }
+    Ok(())
 }
 
 /// The robot on its servo bus.
@@ -87,10 +117,18 @@ pub struct SerialRobot<L: Link> {
     torque: bool,
     cycles: Vec<Cycle>,
     retried: u32,
+    controller: Controller,
+    /// The configuration last commanded, where the next move's phases start; `None`
+    /// before the first command and after a failed one (the servos may be anywhere).
+    at: Option<Command>,
+    /// Anything sent yet: a robot that sent nothing switched no torque on, and its drop
+    /// sends nothing either (a refused controller leaves the bus untouched).
+    sent_any: bool,
 }
 
 impl<L: Link> SerialRobot<L> {
-    /// The servos of `map` (validated against `robot`) on `link`. Nothing is sent yet.
+    /// The servos of `map` (validated against `robot`) on `link`, executing commands
+    /// simultaneously (see [`SerialRobot::with_controller`]). Nothing is sent yet.
     pub fn new(map: &HardwareMap, robot: &RobotSpec, link: L) -> Self {
         SerialRobot {
             link,
@@ -107,7 +145,30 @@ impl<L: Link> SerialRobot<L> {
             torque: false,
             cycles: Vec::new(),
             retried: 0,
+            controller: Controller::default(),
+            at: None,
+            sent_any: false,
         }
+    }
+
+    /// The same robot executing commands as `controller` does. Refused, before any byte
+    /// is sent, if the controller does not validate or slows the stroke (the bus cannot
+    /// yet: see the module documentation).
+    pub fn with_controller(mut self, controller: Controller) -> Result<Self, SerialError> {
+        check_controller(&controller)?;
+        self.controller = controller;
+        Ok(self)
+    }
+
+    /// The controller commands are executed with.
+    pub fn controller(&self) -> &Controller {
+        &self.controller
+    }
+
+    /// The configuration last commanded (`None` before the first command and after a
+    /// failed one).
+    pub fn commanded(&self) -> Option<Command> {
+        self.at
     }
 
     /// Every command cycle so far.
@@ -159,6 +220,7 @@ impl<L: Link> SerialRobot<L> {
         }
         .encode()
         .map_err(|e| SerialError::Encode(e.to_string()))?;
+        self.sent_any = true;
         self.link.send(&bytes)?;
         Ok(())
     }
@@ -259,39 +321,56 @@ impl<L: Link> SerialRobot<L> {
         q
     }
 
-    /// Move to `command` and measure; see the module documentation.
-    fn cycle(&mut self, command: &Command) -> Result<Observation, SerialError> {
+    /// Move to `command` through `phases` (their targets, the last one `command`) and
+    /// measure; see the module documentation.
+    fn cycle(
+        &mut self,
+        command: &Command,
+        phases: Vec<Command>,
+    ) -> Result<Observation, SerialError> {
         let started = Instant::now();
-        let targets = command.joint_angles_deg();
-        // Every target checked before anything is sent.
-        let mut goals = Vec::with_capacity(N_JOINTS);
-        for (j, &deg) in self.joints.iter().zip(&targets) {
-            let ticks = j.to_ticks(deg).map_err(|source| SerialError::Target {
-                joint: j.name.clone(),
-                degrees: deg,
-                source,
-            })?;
-            goals.push((j.id, ticks));
+        // Every phase's targets checked before anything is sent: a move refused half-way
+        // would leave the robot in a configuration nobody vetted.
+        let mut writes = Vec::with_capacity(phases.len());
+        for phase in &phases {
+            let targets = phase.joint_angles_deg();
+            let mut goals = Vec::with_capacity(N_JOINTS);
+            for (j, &deg) in self.joints.iter().zip(&targets) {
+                let ticks = j.to_ticks(deg).map_err(|source| SerialError::Target {
+                    joint: j.name.clone(),
+                    degrees: deg,
+                    source,
+                })?;
+                goals.push((j.id, ticks));
+            }
+            writes.push((targets, goals));
         }
         if !self.torque {
             self.set_torque(true)?;
         }
-        self.send(Instruction::sync_write_u32(x_series::GOAL_POSITION, &goals))?;
         let mut polls = 0;
-        let reached = loop {
-            let p = self.sync_read(x_series::PRESENT_POSITION, x_series::PRESENT_POSITION_LEN)?;
-            polls += 1;
-            let q = self.positions_deg(&p, 0);
-            if q.iter()
-                .zip(&targets)
-                .all(|(a, b)| (a - b).abs() <= self.tolerance_deg)
-            {
-                break true;
-            }
-            if started.elapsed() >= self.move_timeout {
-                break false;
-            }
-        };
+        let mut reached = true;
+        for (targets, goals) in &writes {
+            let phase_started = Instant::now();
+            self.send(Instruction::sync_write_u32(x_series::GOAL_POSITION, goals))?;
+            // The next phase starts when this one's joints are on target, as on the
+            // physics model; a phase that times out still hands over to the next.
+            reached &= loop {
+                let p =
+                    self.sync_read(x_series::PRESENT_POSITION, x_series::PRESENT_POSITION_LEN)?;
+                polls += 1;
+                let q = self.positions_deg(&p, 0);
+                if q.iter()
+                    .zip(targets)
+                    .all(|(a, b)| (a - b).abs() <= self.tolerance_deg)
+                {
+                    break true;
+                }
+                if phase_started.elapsed() >= self.move_timeout {
+                    break false;
+                }
+            };
+        }
         let span =
             x_series::PRESENT_POSITION + x_series::PRESENT_POSITION_LEN - x_series::PRESENT_CURRENT;
         let p = self.sync_read(x_series::PRESENT_CURRENT, span)?;
@@ -316,6 +395,7 @@ impl<L: Link> SerialRobot<L> {
         }
         self.cycles.push(Cycle {
             command: *command,
+            phases,
             angles_deg,
             currents_ma,
             polls,
@@ -338,31 +418,56 @@ impl<L: Link> SerialRobot<L> {
     }
 }
 
-impl<L: Link> Body for SerialRobot<L> {
-    type Error = SerialError;
-
-    /// Torque on and move to `command`; the pose is not sensed.
-    fn reset(&mut self, command: &Command, _pose: Pose) -> Result<Observation, SerialError> {
-        // The bus draws no random numbers.
-        self.execute(command, &mut rand_chacha::ChaCha8Rng::seed_from_u64(0))
-    }
-
-    fn execute(
-        &mut self,
-        command: &Command,
-        _rng: &mut dyn RngCore,
-    ) -> Result<Observation, SerialError> {
-        let r = self.cycle(command);
-        if r.is_err() {
-            self.stop();
+impl<L: Link> SerialRobot<L> {
+    /// Run one cycle; on failure stop (torque off) and forget the configuration.
+    fn run(&mut self, command: &Command, phases: Vec<Command>) -> Result<Observation, SerialError> {
+        let r = self.cycle(command, phases);
+        match r {
+            Ok(_) => self.at = Some(*command),
+            Err(_) => {
+                self.at = None;
+                self.stop();
+            }
         }
         r
     }
 }
 
+impl<L: Link> Body for SerialRobot<L> {
+    type Error = SerialError;
+
+    /// Torque on and move to `command`, in one phase (where the servos start is not
+    /// known, so there is nothing to phase from); the pose is not sensed.
+    fn reset(&mut self, command: &Command, _pose: Pose) -> Result<Observation, SerialError> {
+        self.run(command, vec![*command])
+    }
+
+    /// Move to `command` as its phases from the configuration last commanded (one phase
+    /// if there is none yet). The bus draws no random numbers.
+    fn execute(
+        &mut self,
+        command: &Command,
+        _rng: &mut dyn RngCore,
+    ) -> Result<Observation, SerialError> {
+        let phases = match self.at {
+            Some(from) => self
+                .controller
+                .phases(&from, command)
+                .into_iter()
+                .map(|p| p.to)
+                .collect(),
+            None => vec![*command],
+        };
+        self.run(command, phases)
+    }
+}
+
 impl<L: Link> Drop for SerialRobot<L> {
     fn drop(&mut self) {
-        // Whatever the exit path: no servo is left holding torque.
-        self.stop();
+        // Whatever the exit path: no servo is left holding torque (one that never heard
+        // from this robot was not switched on by it).
+        if self.sent_any {
+            self.stop();
+        }
     }
 }

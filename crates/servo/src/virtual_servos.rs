@@ -85,8 +85,9 @@ pub struct VirtualServos<B: Body> {
     rng: ChaCha8Rng,
     /// Goal positions changed since the body last moved.
     pending: bool,
-    /// Commands the body has executed.
-    moves: u64,
+    /// Commands the body has executed, in order (what a test or `virtual-robot --log`
+    /// compares with what the controller meant to send).
+    executed: Vec<Command>,
     /// Joint (sensor index) whose Present Current reads over its limit (fault injection).
     over_current: Option<usize>,
 }
@@ -136,7 +137,7 @@ impl<B: Body> VirtualServos<B> {
             body,
             rng: ChaCha8Rng::seed_from_u64(seed),
             pending: false,
-            moves: 0,
+            executed: Vec::new(),
             over_current: None,
         };
         v.set_present(&obs.joints_deg);
@@ -157,7 +158,13 @@ impl<B: Body> VirtualServos<B> {
 
     /// Commands the body has executed since creation.
     pub fn moves(&self) -> u64 {
-        self.moves
+        self.executed.len() as u64
+    }
+
+    /// The commands the body has executed since creation, in order (the reset that
+    /// placed it in `11111111` not included).
+    pub fn executed(&self) -> &[Command] {
+        &self.executed
     }
 
     /// The body (for its state in tests and logs).
@@ -282,8 +289,9 @@ impl<B: Body> VirtualServos<B> {
                 }
             }
             if goal != now {
-                let obs = self.body.execute(&nearest_command(&goal), &mut self.rng)?;
-                self.moves += 1;
+                let command = nearest_command(&goal);
+                let obs = self.body.execute(&command, &mut self.rng)?;
+                self.executed.push(command);
                 self.set_present(&obs.joints_deg);
             }
         }
