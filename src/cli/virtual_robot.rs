@@ -2,6 +2,8 @@
 //! moved by a body model, until Ctrl-C or SIGTERM; for testing `deploy` without
 //! hardware.
 
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
 use anyhow::{Context, Result};
@@ -9,11 +11,12 @@ use clap::Args;
 
 use super::common::{stop_flag, BodyArg, HardwareArgs};
 use gaitlab_boat::{BoatModel, BoatParams};
+use gaitlab_core::body::Body;
 use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_lab::inputs;
 use gaitlab_physics::{PhysicsModel, PhysicsParams};
-use gaitlab_servo::virtual_robot::{self, Faults, Pty};
+use gaitlab_servo::virtual_robot::{self, Faults, Pty, ServeStats};
 use gaitlab_servo::virtual_servos::VirtualServos;
 
 /// Answer as the 16 Dynamixel servos of a hardware map on a pseudo-terminal, their
@@ -46,6 +49,11 @@ pub struct VirtualRobotArgs {
     /// Seed of the fault injection.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// When stopped, write the Table 1 commands the body executed to this file, one per
+    /// line in order (each goal-position write maps to its nearest command; one line per
+    /// move of the body, so a phased deployment shows one line per phase).
+    #[arg(long, value_name = "FILE")]
+    pub log: Option<PathBuf>,
 }
 
 pub fn run(a: VirtualRobotArgs) -> Result<()> {
@@ -74,10 +82,9 @@ pub fn run(a: VirtualRobotArgs) -> Result<()> {
     let (stats, torque) = match a.body {
         BodyArg::Boat => {
             let body = BoatModel::new(robot.clone(), BoatParams::default());
-            let mut servos = VirtualServos::new(&map, &robot, body, a.seed)
+            let servos = VirtualServos::new(&map, &robot, body, a.seed)
                 .unwrap_or_else(|never| match never {});
-            let stats = virtual_robot::serve(&mut pty.master, &mut servos, &faults, a.seed, &stop)?;
-            (stats, servos.any_torque_on())
+            serve_and_log(&mut pty, servos, &faults, &a, &stop)?
         }
         BodyArg::Physics => {
             let body = PhysicsModel::new(
@@ -86,9 +93,8 @@ pub fn run(a: VirtualRobotArgs) -> Result<()> {
                 EMBEDDED_URDF_LABEL,
                 PhysicsParams::default(),
             )?;
-            let mut servos = VirtualServos::new(&map, &robot, body, a.seed)?;
-            let stats = virtual_robot::serve(&mut pty.master, &mut servos, &faults, a.seed, &stop)?;
-            (stats, servos.any_torque_on())
+            let servos = VirtualServos::new(&map, &robot, body, a.seed)?;
+            serve_and_log(&mut pty, servos, &faults, &a, &stop)?
         }
     };
     eprintln!(
@@ -100,5 +106,27 @@ pub fn run(a: VirtualRobotArgs) -> Result<()> {
         stats.undecodable,
         if torque { "ON" } else { "off" }
     );
+    Ok(())
+}
+
+/// Serve until stopped, then write `--log` (also when serving failed: what the body did
+/// up to the failure is what one wants to see then); the stats and whether torque is on.
+fn serve_and_log<B: Body>(
+    pty: &mut Pty,
+    mut servos: VirtualServos<B>,
+    faults: &Faults,
+    a: &VirtualRobotArgs,
+    stop: &AtomicBool,
+) -> Result<(ServeStats, bool)> {
+    let served = virtual_robot::serve(&mut pty.master, &mut servos, faults, a.seed, stop);
+    if let Some(path) = &a.log {
+        write_log(path, servos.executed())?;
+    }
+    Ok((served?, servos.any_torque_on()))
+}
+
+fn write_log(path: &Path, executed: &[gaitlab_core::action::Command]) -> Result<()> {
+    let text: String = executed.iter().map(|c| format!("{c}\n")).collect();
+    gaitlab_lab::files::write_atomic(path, text.as_bytes()).context("--log")?;
     Ok(())
 }
