@@ -22,25 +22,34 @@ pub struct QuietArgs {
     pub quiet: bool,
 }
 
-/// `--execution` and `--stroke-speed`: the robot's low-level controller.
+/// `--execution` and `--stroke-speed`: the robot's low-level controller. A flag not
+/// given keeps the controller the command starts from (the experiment file's
+/// `[controller]` for `learn`, else the paper's: simultaneous, full speed).
 #[derive(Args, Debug)]
 pub struct ControllerArgs {
     /// How a command's joints are sequenced: `simultaneous` (every joint at once, the
-    /// paper), or phased, `land-sweep-lift` or `land-lift-sweep` (docs/transfer.md).
-    #[arg(long, value_name = "MODE", default_value = "simultaneous")]
-    pub execution: Execution,
+    /// paper), or phased, `land-sweep-lift` or `land-lift-sweep` (docs/transfer.md)
+    /// [default: simultaneous, or the experiment file's `[controller]`].
+    #[arg(long, value_name = "MODE")]
+    pub execution: Option<Execution>,
     /// Speed of the power stroke (β of the legs sweeping on the ground), as a fraction
-    /// of the joints' velocity limit, in (0, 1].
-    #[arg(long = "stroke-speed", value_name = "FRACTION", default_value_t = 1.0)]
-    pub stroke_speed: f64,
+    /// of the joints' velocity limit, in (0, 1] [default: 1, or the experiment file's
+    /// `[controller]`].
+    #[arg(long = "stroke-speed", value_name = "FRACTION")]
+    pub stroke_speed: Option<f64>,
 }
 
 impl ControllerArgs {
     /// The controller, checked; an error names the flag.
     pub fn controller(&self) -> Result<Controller> {
+        self.controller_over(&Controller::default())
+    }
+
+    /// `base` with the flags given applied, checked; an error names the flag.
+    pub fn controller_over(&self, base: &Controller) -> Result<Controller> {
         let c = Controller {
-            execution: self.execution,
-            stroke_speed: self.stroke_speed,
+            execution: self.execution.unwrap_or(base.execution),
+            stroke_speed: self.stroke_speed.unwrap_or(base.stroke_speed),
         };
         c.validate().map_err(|e| {
             anyhow::anyhow!(

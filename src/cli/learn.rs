@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use anyhow::{bail, Result};
 use clap::Args;
 
+use super::common::ControllerArgs;
 use super::progress::progress;
 use gaitlab_lab::calibration::params_file as boat_params;
 use gaitlab_lab::experiment::ExperimentFile;
@@ -31,6 +32,15 @@ pub struct LearnArgs {
     /// replaces the experiment's `[boat]` table.
     #[arg(long = "boat-params", value_name = "FILE")]
     pub boat_params: Option<PathBuf>,
+    /// Smallest stability margin (m) the boat counts as stable (boat.min_margin; phased
+    /// learning uses 0.02); replaces the experiment's and the --boat-params file's
+    /// [default: theirs, 1e-6 for the paper].
+    #[arg(long = "min-margin", value_name = "METRES")]
+    pub min_margin: Option<f64>,
+    /// The boat learns under this controller, recorded in rules.json (params.controller):
+    /// `vet` and `deploy` then execute the commands the same way.
+    #[command(flatten)]
+    pub controller: ControllerArgs,
 }
 
 pub fn run(a: LearnArgs) -> Result<()> {
@@ -41,6 +51,13 @@ pub fn run(a: LearnArgs) -> Result<()> {
     if let Some(b) = &a.boat_params {
         exp.boat = boat_params::load_params(b)?;
     }
+    if let Some(m) = a.min_margin {
+        if !m.is_finite() {
+            bail!("--min-margin must be a finite number of metres, got {m}");
+        }
+        exp.boat.min_margin = m;
+    }
+    exp.controller = a.controller.controller_over(&exp.controller)?;
     let episodes = a.episodes.unwrap_or(exp.episodes);
     if episodes == 0 {
         bail!("--episodes must be at least 1");
