@@ -11,9 +11,13 @@ use gaitlab_lab::deploy::{self, DeployIo, DeployRequest};
 
 /// Run a vetted rule set on the servos over a serial port (or on the virtual robot's
 /// pseudo-terminal): refuses a rule set without a passing vetting report, or one whose
-/// rule set, URDF or parameters changed since vetting. There is no pose sensor: the
-/// rule set runs --commands commands, learning frozen. Writes run.csv (per command the
-/// measured angles and currents), leg_angles.svg and deploy.json to --out.
+/// rule set, URDF, parameters or controller changed since vetting. Every command is
+/// executed as the phases of the rule set's controller (params.controller: one
+/// goal-position write per phase); a controller with stroke_speed below 1 is refused,
+/// as the servo bus does not slow the stroke yet. There is no pose sensor: the rule set
+/// runs --commands commands, learning frozen. Writes run.csv (per command the phase
+/// targets sent and the measured angles and currents), leg_angles.svg and deploy.json
+/// (with the controller) to --out.
 #[derive(Args, Debug)]
 pub struct DeployArgs {
     /// Rule set (rules.json).

@@ -1,6 +1,8 @@
 //! Deployment: the last hop. A rule set runs the robot (or the virtual robot) over the
 //! servo bus, but only with a passing vetting report whose hashes match what is deployed
-//! now (the exact rule set bytes, the URDF text, the report's own parameters). Without a
+//! now (the exact rule set bytes, the URDF text, the report's own parameters) and whose
+//! controller is the rule set's: the robot executes every command as the phases of the
+//! controller it was vetted under (`params.controller`), nothing else. Without a
 //! pose sensor the task gives no light input (`light_source = "none"`): the rule set runs
 //! a fixed number of commands, learning frozen. [`deploy`] is `gaitlab deploy`: check,
 //! run, switch the torque off, then write the log.
@@ -21,6 +23,7 @@ use crate::ruleset::RuleSetFile;
 use crate::vetting::VetReport;
 use gaitlab_boat::{BoatModel, BoatParams};
 use gaitlab_core::action::N_JOINTS;
+use gaitlab_core::execution::Controller;
 use gaitlab_core::interruptible::Interruptible;
 use gaitlab_core::task::TaskParams;
 use gaitlab_core::urdf::{self, UrdfError};
@@ -28,7 +31,7 @@ use gaitlab_lcs::classifier::ClassifierSystem;
 use gaitlab_lcs::episode::{run_episode, Mode};
 use gaitlab_servo::hardware::{HardwareError, HardwareMap};
 use gaitlab_servo::link::{DryRunLink, Link, LoopbackLink, SerialLink};
-use gaitlab_servo::serial_robot::{Cycle, SerialRobot};
+use gaitlab_servo::serial_robot::{self, Cycle, SerialError, SerialRobot};
 use gaitlab_servo::virtual_servos::VirtualServos;
 
 /// Why a deployment was refused.
@@ -50,12 +53,26 @@ pub enum Refusal {
     },
     #[error("{report}: its parameters do not match its parameters_sha256 (the report was edited)")]
     ParametersChanged { report: String },
+    #[error("{report}: parameters.controller ({vetted}) is not the controller of {rules} (params.controller: {found}); the robot must execute commands as they were vetted")]
+    ControllerChanged {
+        report: String,
+        rules: String,
+        vetted: String,
+        found: String,
+    },
 }
 
-/// Check that `report` vouches for deploying `rules_bytes` on `urdf_xml`.
+/// A controller as one line, for messages: `land-sweep-lift, stroke_speed 1`.
+fn describe(c: &Controller) -> String {
+    format!("{}, stroke_speed {}", c.execution, c.stroke_speed)
+}
+
+/// Check that `report` vouches for deploying `rules_bytes` (whose controller is
+/// `rules_controller`) on `urdf_xml`.
 pub fn check(
     rules_path: &str,
     rules_bytes: &[u8],
+    rules_controller: &Controller,
     report_path: &str,
     report: &VetReport,
     urdf_label: &str,
@@ -64,6 +81,16 @@ pub fn check(
     if report.parameters.sha256() != report.parameters_sha256 {
         return Err(Refusal::ParametersChanged {
             report: report_path.into(),
+        });
+    }
+    // Before the rule set's hash: an edited controller is the likelier change, and this
+    // names it.
+    if report.parameters.controller != *rules_controller {
+        return Err(Refusal::ControllerChanged {
+            report: report_path.into(),
+            rules: rules_path.into(),
+            vetted: describe(&report.parameters.controller),
+            found: describe(rules_controller),
         });
     }
     let found = sha256_hex(rules_bytes);
@@ -96,6 +123,9 @@ pub fn check(
 pub struct LogRow {
     pub cycle: usize,
     pub command: String,
+    /// The targets sent, one goal-position write each, space-separated (the command's
+    /// phases under the controller; the command alone when simultaneous).
+    pub phases: String,
     pub reached: bool,
     pub polls: u32,
     pub duration_ms: f64,
@@ -118,6 +148,12 @@ pub(crate) fn log_rows(cycles: &[Cycle]) -> Vec<LogRow> {
         .map(|(i, c)| LogRow {
             cycle: i,
             command: c.command.to_string(),
+            phases: c
+                .phases
+                .iter()
+                .map(|p| p.to_string())
+                .collect::<Vec<_>>()
+                .join(" "),
             reached: c.reached,
             polls: c.polls,
             duration_ms: c.duration.as_secs_f64() * 1000.0,
@@ -135,6 +171,8 @@ pub struct DeployRecord {
     pub report: Option<String>,
     /// Deployed without a passing, matching vetting report (`--force-unvetted`).
     pub forced_unvetted: bool,
+    /// How the robot executed the commands: the rule set's `params.controller`.
+    pub controller: Controller,
     pub port: String,
     pub commands: usize,
     pub cycles: usize,
@@ -213,6 +251,9 @@ pub enum DeployError {
     Report(String),
     #[error(transparent)]
     Refused(#[from] Refusal),
+    /// The rule set's controller cannot run on the servo bus.
+    #[error("{rules}: params.controller cannot be deployed: {source}")]
+    Controller { rules: String, source: SerialError },
     #[error(transparent)]
     Hardware(#[from] HardwareError),
     /// The rule set's classifier state is inconsistent.
@@ -266,6 +307,7 @@ pub fn deploy(request: &DeployRequest, io: DeployIo) -> Result<DeployOutcome, De
             check(
                 &rules_label,
                 &bytes,
+                &file.params.controller,
                 &report_path.display().to_string(),
                 &report,
                 &label,
@@ -275,6 +317,13 @@ pub fn deploy(request: &DeployRequest, io: DeployIo) -> Result<DeployOutcome, De
         (_, true) => (io.warn)(&unvetted_warning(r.rules)),
         (None, false) => return Err(DeployError::NoReport),
     }
+    // The bus refuses what it cannot execute before any port is opened or packet printed.
+    let controller = file.params.controller.clone();
+    let refused = |source| DeployError::Controller {
+        rules: rules_label.clone(),
+        source,
+    };
+    serial_robot::check_controller(&controller).map_err(refused)?;
     let (map, _) = inputs::load_hardware(r.hardware, &robot)?;
     let port = r.port.map_or_else(|| map.port.clone(), str::to_string);
     let seed = r.seed.unwrap_or(file.seed);
@@ -297,16 +346,23 @@ pub fn deploy(request: &DeployRequest, io: DeployIo) -> Result<DeployOutcome, De
             inner: LoopbackLink::new(Arc::new(Mutex::new(servos))),
             out: io.packets,
         };
-        run_robot(SerialRobot::new(&map, &robot, link), &mut episode)
+        let robot = SerialRobot::new(&map, &robot, link)
+            .with_controller(controller.clone())
+            .map_err(refused)?;
+        run_robot(robot, &mut episode)
     } else {
         let link = open_port(&port, &map)?;
-        run_robot(SerialRobot::new(&map, &robot, link), &mut episode)
+        let robot = SerialRobot::new(&map, &robot, link)
+            .with_controller(controller.clone())
+            .map_err(refused)?;
+        run_robot(robot, &mut episode)
     };
     let record = DeployRecord {
         rules: rules_label,
         rules_sha256: sha256_hex(&bytes),
         report: r.report.map(|p| p.display().to_string()),
         forced_unvetted: r.force_unvetted,
+        controller,
         port: if r.dry_run { "dry run".into() } else { port },
         commands: r.commands,
         cycles: cycles.len(),
