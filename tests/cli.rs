@@ -118,6 +118,81 @@ fn learn_is_byte_identical_for_the_same_seed_and_differs_for_another() {
 }
 
 #[test]
+fn learn_records_the_controller_and_margin_its_flags_give() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("phased");
+    let o = gaitlab(&[
+        "learn",
+        "--seed",
+        "2",
+        "--episodes",
+        "3",
+        "--execution",
+        "land-lift-sweep",
+        "--stroke-speed",
+        "0.5",
+        "--min-margin",
+        "0.02",
+        "--out",
+        s(&out),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rules: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("rules.json")).unwrap()).unwrap();
+    let params = &rules["params"];
+    assert_eq!(params["controller"]["execution"], "land-lift-sweep");
+    assert_eq!(params["controller"]["stroke_speed"], 0.5);
+    assert_eq!(params["boat"]["min_margin"], 0.02);
+    // A flag not given keeps the experiment file's controller.
+    let exp = write(
+        dir.path(),
+        "e.toml",
+        "[controller]\nexecution = \"land-sweep-lift\"\nstroke_speed = 0.8\n",
+    );
+    let out = dir.path().join("from-file");
+    let o = gaitlab(&[
+        "learn",
+        "--seed",
+        "2",
+        "--episodes",
+        "2",
+        "--experiment",
+        s(&exp),
+        "--stroke-speed",
+        "1",
+        "--out",
+        s(&out),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rules: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("rules.json")).unwrap()).unwrap();
+    assert_eq!(rules["params"]["controller"]["execution"], "land-sweep-lift");
+    assert_eq!(rules["params"]["controller"]["stroke_speed"], 1.0);
+    // Bad values name the flag.
+    for (flag, value) in [
+        ("--execution", "phased"),
+        ("--stroke-speed", "0"),
+        ("--min-margin", "NaN"),
+    ] {
+        let o = gaitlab(&[
+            "learn",
+            "--seed",
+            "1",
+            "--episodes",
+            "1",
+            flag,
+            value,
+            "--out",
+            s(&dir.path().join("bad")),
+        ]);
+        assert!(!o.status.success(), "{flag} {value}");
+        let e = stderr(&o);
+        assert!(e.contains(flag) && !e.contains("panicked"), "{flag}: {e}");
+    }
+    assert!(!dir.path().join("bad").exists());
+}
+
+#[test]
 fn trial_runs_a_learned_rule_set_and_rejects_bad_ones() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
@@ -338,7 +413,16 @@ fn every_subcommand_explains_its_flags() {
         ),
         (
             "learn",
-            &["--seed", "--episodes", "--out", "--experiment"][..],
+            &[
+                "--seed",
+                "--episodes",
+                "--out",
+                "--experiment",
+                "--boat-params",
+                "--min-margin",
+                "--execution",
+                "--stroke-speed",
+            ][..],
         ),
         ("trial", &["--rules", "--frozen", "--seed", "--out"][..]),
         ("experiment", &["--out", "--set", "--quiet"][..]),
@@ -367,6 +451,7 @@ fn every_subcommand_explains_its_flags() {
                 "--over-current",
                 "--stop-after",
                 "--seed",
+                "--log",
             ][..],
         ),
         (
