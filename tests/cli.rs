@@ -166,7 +166,10 @@ fn learn_records_the_controller_and_margin_its_flags_give() {
     assert!(o.status.success(), "{}", stderr(&o));
     let rules: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("rules.json")).unwrap()).unwrap();
-    assert_eq!(rules["params"]["controller"]["execution"], "land-sweep-lift");
+    assert_eq!(
+        rules["params"]["controller"]["execution"],
+        "land-sweep-lift"
+    );
     assert_eq!(rules["params"]["controller"]["stroke_speed"], 1.0);
     // Bad values name the flag.
     for (flag, value) in [

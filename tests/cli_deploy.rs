@@ -1,7 +1,9 @@
 //! Deployment end to end, as a user runs it: learn, vet, start `gaitlab virtual-robot` on
 //! a pseudo-terminal, `gaitlab deploy` to it. The commands reach the servos, the angles
-//! come back, torque is off at the end, also when the virtual robot injects faults; and
-//! tampered, unvetted and failed rule sets are refused.
+//! come back, torque is off at the end, also when the virtual robot injects faults; a
+//! rule set learned and vetted phased drives the physics robot through exactly its
+//! controller's phases; and tampered, unvetted and failed rule sets, and ones whose
+//! controller is not the vetted one or cannot run on the bus, are refused.
 
 mod common;
 use common::*;
@@ -10,6 +12,9 @@ use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
+
+use gaitlab_core::action::Command as Cmd;
+use gaitlab_core::execution::{Controller, Execution};
 
 /// A rule set learned and vetted by the CLI; seed 4 of the paper protocol passes.
 fn vetted(dir: &Path) -> (PathBuf, PathBuf) {
@@ -102,7 +107,12 @@ fn a_vetted_rule_set_runs_the_virtual_robot_and_leaves_torque_off() {
     let log = std::fs::read_to_string(out.join("run.csv")).unwrap();
     let rows: Vec<&str> = log.lines().collect();
     assert_eq!(rows.len(), 1 + 16, "header, the reset, 15 commands: {log}");
-    assert!(rows[1].starts_with("0,11111111,true,"), "{}", rows[1]);
+    // The reset, one phase (simultaneous execution: every command is one write).
+    assert!(
+        rows[1].starts_with("0,11111111,11111111,true,"),
+        "{}",
+        rows[1]
+    );
     let record: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("deploy.json")).unwrap()).unwrap();
     assert_eq!(record["forced_unvetted"], false);
@@ -186,6 +196,19 @@ fn tampered_unvetted_and_failed_rule_sets_are_refused() {
     )
     .unwrap();
     refuse(&rules, &failed, "failed vetting");
+    // A rule set whose controller was changed after vetting: named as such, before its
+    // hash.
+    let phased = dir.path().join("phased.json");
+    std::fs::write(
+        &phased,
+        text.replacen(
+            "\"execution\": \"simultaneous\"",
+            "\"execution\": \"land-lift-sweep\"",
+            1,
+        ),
+    )
+    .unwrap();
+    refuse(&phased, &report, "parameters.controller (simultaneous");
     // No report at all.
     let o = gaitlab(&[
         "deploy",
@@ -288,4 +311,216 @@ fn bad_virtual_robot_and_deploy_flags_are_named() {
     let o = gaitlab(&["virtual-robot", "--hardware", s(&map)]);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("dup.toml"), "{}", stderr(&o));
+}
+
+/// The phased rule set: this seed, learned under this controller with the boat's
+/// min_margin 0.02 (as phased learning does), passes `gaitlab vet`. Found by trying
+/// seeds: under land-sweep-lift seeds 1, 2, 3 and 9 fail (no goal in 500 commands), and
+/// under land-lift-sweep seed 3 (87 falls); seed 9 passes.
+const PHASED_SEED: &str = "9";
+const PHASED_EXECUTION: &str = "land-lift-sweep";
+
+/// A rule set learned under a phased controller and vetted by the CLI.
+fn vetted_phased(dir: &Path) -> (PathBuf, PathBuf) {
+    let run = dir.join("phased");
+    let o = gaitlab(&[
+        "learn",
+        "--seed",
+        PHASED_SEED,
+        "--execution",
+        PHASED_EXECUTION,
+        "--min-margin",
+        "0.02",
+        "--out",
+        s(&run),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rules = run.join("rules.json");
+    let o = gaitlab(&["vet", "--rules", s(&rules), "--quiet"]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "seed {PHASED_SEED} under {PHASED_EXECUTION} passes vetting: {}",
+        stderr(&o)
+    );
+    (rules, run.join("vet/vetting.json"))
+}
+
+/// The shipped hardware map with a read timeout of a second: behind the physics body the
+/// virtual robot simulates each move (tens of milliseconds) before it answers the read
+/// that follows a goal write, which the real servos' 20 ms would take for a lost reply.
+fn patient_map(dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string("models/oct1b.hardware.toml")
+        .unwrap()
+        .replacen("read_timeout_ms = 20", "read_timeout_ms = 1000", 1);
+    assert!(text.contains("read_timeout_ms = 1000"));
+    write(dir, "patient.hardware.toml", &text)
+}
+
+/// The columns of a CSV file by header name: (header, rows).
+fn csv_columns(text: &str) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut lines = text.lines();
+    let header = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn a_phased_rule_set_drives_the_physics_robot_through_exactly_its_phases() {
+    let dir = tempfile::tempdir().unwrap();
+    let (rules, report) = vetted_phased(dir.path());
+    let map = patient_map(dir.path());
+    let log = dir.path().join("executed.txt");
+    let (vr, port) = virtual_robot(&["--body", "physics", "--hardware", s(&map), "--log", s(&log)]);
+    let out = dir.path().join("dep");
+    let o = deploy(&rules, &report, &port, &out, &["--hardware", s(&map)]);
+    let vr_report = stop(vr);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(vr_report.contains("torque off"), "{vr_report}");
+    let record: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("deploy.json")).unwrap()).unwrap();
+    assert_eq!(record["controller"]["execution"], PHASED_EXECUTION);
+    assert_eq!(record["controller"]["stroke_speed"], 1.0);
+
+    // run.csv: every command's phases are the controller's, from the command before (the
+    // reset is one phase: where the servos start is not known).
+    let controller = Controller {
+        execution: PHASED_EXECUTION.parse::<Execution>().unwrap(),
+        stroke_speed: 1.0,
+    };
+    let (header, rows) = csv_columns(&std::fs::read_to_string(out.join("run.csv")).unwrap());
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let (command, phases) = (col("command"), col("phases"));
+    assert_eq!(rows.len(), 16, "the reset and 15 commands");
+    let mut at: Option<Cmd> = None;
+    let mut sent = Vec::new();
+    let mut phased = 0;
+    for row in &rows {
+        let to: Cmd = row[command].parse().unwrap();
+        let want: Vec<String> = match at {
+            None => vec![to.to_string()],
+            Some(from) => controller
+                .phases(&from, &to)
+                .iter()
+                .map(|p| p.to.to_string())
+                .collect(),
+        };
+        assert_eq!(row[phases].split(' ').collect::<Vec<_>>(), want, "{row:?}");
+        phased += usize::from(want.len() > 1);
+        sent.extend(want);
+        at = Some(to);
+    }
+    assert!(
+        phased >= 5,
+        "only {phased} of 15 commands had several phases"
+    );
+
+    // The virtual robot's body executed exactly those phases, in order. A phase is a
+    // move only if it changes the configuration: a target the servos already hold (the
+    // reset to the stance they start in, or a command repeated) may not move the body.
+    let executed = std::fs::read_to_string(&log).unwrap();
+    let executed: Vec<&str> = executed.lines().collect();
+    let mut config = Cmd::STANDING.to_string();
+    let mut k = 0;
+    for target in &sent {
+        if executed.get(k) == Some(&target.as_str()) {
+            k += 1;
+        } else {
+            assert_eq!(
+                *target, config,
+                "phase {target} not executed; the body executed {executed:?}, sent {sent:?}"
+            );
+        }
+        config = target.clone();
+    }
+    assert_eq!(
+        k,
+        executed.len(),
+        "the body executed more than was sent: {executed:?}, sent {sent:?}"
+    );
+    assert!(k >= sent.len() - 2, "{k} of {} phases executed", sent.len());
+
+    // The same rule set with a report vetted under another controller is refused before
+    // the robot moves: a report as `vet` would write it (parameters hashed), but for the
+    // simultaneous controller.
+    let mut r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    let mut p: gaitlab_lab::vetting::VetParameters =
+        serde_json::from_value(r["parameters"].clone()).unwrap();
+    p.controller = Controller::default();
+    r["parameters_sha256"] = p.sha256().into();
+    r["parameters"] = serde_json::to_value(&p).unwrap();
+    let other = write(
+        dir.path(),
+        "simultaneous-vetting.json",
+        &serde_json::to_string_pretty(&r).unwrap(),
+    );
+    let never = dir.path().join("never");
+    let o = gaitlab(&[
+        "deploy",
+        "--rules",
+        s(&rules),
+        "--report",
+        s(&other),
+        "--dry-run",
+        "--out",
+        s(&never),
+    ]);
+    assert_error(
+        &o,
+        &[
+            "parameters.controller (simultaneous",
+            &format!("params.controller: {PHASED_EXECUTION}"),
+            "simultaneous-vetting.json",
+        ],
+    );
+    assert!(stdout(&o).is_empty(), "no packet printed: {}", stdout(&o));
+    assert!(!never.exists());
+}
+
+#[test]
+fn a_slower_stroke_is_refused_before_the_robot_moves() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("slow");
+    let o = gaitlab(&[
+        "learn",
+        "--seed",
+        "1",
+        "--episodes",
+        "3",
+        "--execution",
+        "land-sweep-lift",
+        "--stroke-speed",
+        "0.5",
+        "--out",
+        s(&run),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = dir.path().join("never");
+    let o = gaitlab(&[
+        "deploy",
+        "--rules",
+        s(&run.join("rules.json")),
+        "--force-unvetted",
+        "--dry-run",
+        "--out",
+        s(&out),
+    ]);
+    assert_error(
+        &o,
+        &[
+            "rules.json",
+            "stroke_speed = 0.5",
+            "does not slow the stroke yet",
+        ],
+    );
+    assert!(stdout(&o).is_empty(), "no packet printed: {}", stdout(&o));
+    assert!(!out.exists());
 }
