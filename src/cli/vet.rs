@@ -42,6 +42,11 @@ pub struct VetArgs {
     /// the classifier system keeps learning during each trial, as in the paper.
     #[arg(long)]
     pub frozen: bool,
+    /// End each trial at its first fall: the same verdict (a fall fails the trial), but
+    /// the trial's steps, falls and drift are those up to the fall. Saves the rest of
+    /// a failed 500-command trial.
+    #[arg(long = "stop-at-fall")]
+    pub stop_at_fall: bool,
     /// Seed of the trials' random streams [default: the rule set's seed].
     #[arg(long)]
     pub seed: Option<u64>,
@@ -88,6 +93,7 @@ pub fn run(a: VetArgs) -> Result<ExitCode> {
             Mode::Learning
         },
         seed: a.seed,
+        stop_at_fall: a.stop_at_fall,
     };
     let total = (a.trials * file.params.task.max_steps) as u64;
     let pb = progress(total, a.progress.quiet, "commands");

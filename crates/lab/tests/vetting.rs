@@ -241,3 +241,34 @@ fn bad_settings_and_bad_models_are_errors() {
     let m = e.to_string();
     assert!(m.contains("broken.urdf") && m.contains("L2"), "{m}");
 }
+
+#[test]
+fn stopping_at_the_first_fall_keeps_the_verdict_and_ends_the_trial_there() {
+    // Seed 1 of the paper falls on physics; frozen, its trial is cheap to run in full.
+    let (file, text) = learned(1, 90, 500);
+    let full = vet_with(
+        &file,
+        &text,
+        &Overrides::default(),
+        &settings(1, Mode::Frozen),
+    )
+    .unwrap();
+    let stop = VetSettings {
+        stop_at_fall: true,
+        ..settings(1, Mode::Frozen)
+    };
+    let cut = vet_with(&file, &text, &Overrides::default(), &stop).unwrap();
+    let first_fall = full
+        .steps
+        .iter()
+        .position(|s| !s.observation.stable)
+        .expect("seed 1 falls on physics")
+        + 1;
+    assert!(!full.report.verdict.passed);
+    assert_eq!(cut.report.verdict.passed, full.report.verdict.passed);
+    let t = &cut.report.trials[0];
+    assert_eq!((t.steps, t.falls), (first_fall, 1));
+    assert_eq!(cut.steps.len(), first_fall);
+    assert!(cut.report.parameters.stop_at_fall);
+    assert_ne!(cut.report.parameters_sha256, full.report.parameters_sha256);
+}

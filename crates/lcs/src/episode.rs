@@ -32,6 +32,22 @@ pub fn run_episode<B: Body + ?Sized>(
     rng: &mut dyn RngCore,
     on_step: &mut dyn FnMut(&StepRecord),
 ) -> Result<EpisodeRecord, B::Error> {
+    run_episode_until(episode, cs, body, task, mode, rng, on_step, &|_| false)
+}
+
+/// [`run_episode`], ending early too once `stop` says so after a step (given the record
+/// so far): vetting stops a trial at its first fall when the verdict is all it needs.
+#[allow(clippy::too_many_arguments)]
+pub fn run_episode_until<B: Body + ?Sized>(
+    episode: usize,
+    cs: &mut ClassifierSystem,
+    body: &mut B,
+    task: &TaskParams,
+    mode: Mode,
+    rng: &mut dyn RngCore,
+    on_step: &mut dyn FnMut(&StepRecord),
+    stop: &dyn Fn(&EpisodeRecord) -> bool,
+) -> Result<EpisodeRecord, B::Error> {
     cs.begin_episode();
     let mut obs = body.reset(&task.start_command, task.start_pose())?;
     let mut rec = EpisodeRecord {
@@ -96,6 +112,9 @@ pub fn run_episode<B: Body + ?Sized>(
         obs = next;
         if event == Event::Goal {
             rec.reached_goal = true;
+            break;
+        }
+        if stop(&rec) {
             break;
         }
     }

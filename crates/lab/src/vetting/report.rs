@@ -34,6 +34,10 @@ pub struct VetParameters {
     /// runs this one. Absent in reports older than the field: simultaneous.
     #[serde(default)]
     pub controller: Controller,
+    /// Trials ended at their first fall (`vet.stop_at_fall`): same verdict, partial
+    /// trial statistics.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub stop_at_fall: bool,
 }
 
 impl VetParameters {
@@ -231,6 +235,7 @@ mod tests {
             trials: 1,
             seed: 1,
             controller: Controller::default(),
+            stop_at_fall: false,
         };
         let h = p.sha256();
         assert_eq!(h, p.clone().sha256());

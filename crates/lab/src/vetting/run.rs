@@ -15,7 +15,7 @@ use gaitlab_boat::BoatParams;
 use gaitlab_core::action::{Command, N_LEGS};
 use gaitlab_core::body::{Body, Observation, Pose};
 use gaitlab_core::task::TaskParams;
-use gaitlab_lcs::episode::{run_episode, Mode};
+use gaitlab_lcs::episode::run_episode_until;
 use gaitlab_physics::{CommandOutcome, PhysicsError, PhysicsModel};
 
 /// Why a rule set could not be vetted.
@@ -95,7 +95,7 @@ pub fn vet_with_boat(
     let task = rules.params.task.clone();
     let trials: Vec<usize> = (1..=settings.trials).collect();
     let runs = parallel_map(&trials, &|&trial| {
-        run_trial(rules, target, settings.mode, seed, trial, &task, on_command)
+        run_trial(rules, target, settings, seed, trial, &task, on_command)
     });
     let mut reports = Vec::new();
     let mut steps = Vec::new();
@@ -130,6 +130,7 @@ pub fn vet_with_boat(
         trials: settings.trials,
         seed,
         controller: rules.params.controller.clone(),
+        stop_at_fall: settings.stop_at_fall,
     };
     let report = VetReport {
         schema: SCHEMA.into(),
@@ -160,7 +161,7 @@ pub fn vet_with_boat(
 fn run_trial(
     rules: &RuleSetFile,
     target: &PhysicsTarget,
-    mode: Mode,
+    settings: &VetSettings,
     seed: u64,
     trial: usize,
     task: &TaskParams,
@@ -179,17 +180,19 @@ fn run_trial(
         log: Vec::new(),
     };
     let mut records = Vec::new();
-    let rec = run_episode(
+    let stop_at_fall = settings.stop_at_fall;
+    let rec = run_episode_until(
         trial,
         &mut system,
         &mut body,
         task,
-        mode,
+        settings.mode,
         &mut rng,
         &mut |s| {
             records.push(s.clone());
             on_command();
         },
+        &|r| stop_at_fall && r.falls > 0,
     )?;
     let log = std::mem::take(&mut body.log);
     let steps: Vec<VetStep> = records

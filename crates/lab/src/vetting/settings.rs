@@ -35,6 +35,10 @@ pub struct VetSettings {
     /// (from 1) uses ChaCha8 stream k−1 of it, so trial 1 replays the boat trial's
     /// random choices.
     pub seed: Option<u64>,
+    /// End a trial at its first fall: the verdict is the same (a trial with a fall
+    /// fails), but its steps, falls and drift are those up to the fall. Default false.
+    /// For studies that need only the verdict (a perturbed family); docs/transfer.md.
+    pub stop_at_fall: bool,
 }
 
 impl Default for VetSettings {
@@ -44,6 +48,7 @@ impl Default for VetSettings {
             trials: 1,
             mode: Mode::Learning,
             seed: None,
+            stop_at_fall: false,
         }
     }
 }
