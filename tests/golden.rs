@@ -55,6 +55,9 @@ fn hash_tree(root: &Path, dir: &Path, out: &mut BTreeMap<String, String>) {
     for p in entries {
         if p.is_dir() {
             hash_tree(root, &p, out);
+        } else if p.file_name().is_some_and(|n| n == "timing.csv") {
+            // A comparison's wall-clock cost per arm: measured, not computed.
+            continue;
         } else {
             let rel = p
                 .strip_prefix(root)

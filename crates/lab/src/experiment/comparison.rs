@@ -14,6 +14,7 @@ use crate::experiment::{
     Progress,
 };
 use crate::files;
+use crate::learning::LearnOn;
 use crate::outputs::{self, OutputError};
 use crate::vetting::{PhysicsTarget, TrialReport};
 use gaitlab_boat::BoatParams;
@@ -36,6 +37,12 @@ pub struct ArmResult {
     pub name: String,
     /// The boat parameters it learned on.
     pub boat: BoatParams,
+    /// The controller it learned and was vetted under.
+    pub controller: Controller,
+    /// Where its episodes ran, how many, and the fine-tuning episodes on physics after.
+    pub learn_on: LearnOn,
+    pub episodes: usize,
+    pub fine_tune_episodes: usize,
     pub result: ExperimentResult,
 }
 
@@ -58,6 +65,14 @@ pub struct ComparisonRow {
     pub c_v: f64,
     pub c_theta: f64,
     pub noise: bool,
+    /// The measured table's keys (0: the linear boat).
+    pub table_keys: usize,
+    pub execution: String,
+    pub stroke_speed: f64,
+    /// `boat` or `physics`, and the episodes there.
+    pub learn_on: String,
+    pub episodes: usize,
+    pub fine_tune_episodes: usize,
     /// Runs that reached the goal in every late episode on the boat.
     pub learned: usize,
     pub runs: usize,
@@ -101,6 +116,15 @@ impl ArmResult {
             c_v: self.boat.c_v,
             c_theta: self.boat.c_theta,
             noise: !self.boat.noise.is_off(),
+            table_keys: self.boat.table.len(),
+            execution: self.controller.execution.name().into(),
+            stroke_speed: self.controller.stroke_speed,
+            learn_on: match self.learn_on {
+                LearnOn::Boat => "boat".into(),
+                LearnOn::Physics => "physics".into(),
+            },
+            episodes: self.episodes,
+            fine_tune_episodes: self.fine_tune_episodes,
             learned: r.learned(),
             runs: r.runs.len(),
             nominal_transferred: r.transferred(),
@@ -251,6 +275,10 @@ pub fn run(
         arms.push(ArmResult {
             name: arm.name.clone(),
             boat,
+            controller: arm_exp.controller.clone(),
+            learn_on: arm_exp.learn_on,
+            episodes: arm_exp.episodes,
+            fine_tune_episodes: arm_exp.fine_tune_episodes,
             result,
         });
     }
@@ -345,6 +373,26 @@ impl Comparison {
         s.push_str(
             "\nTransfer: the rule set reaches the goal on physics within the command cap with no fall (one trial, learning on, as the paper's trial motion). Family: every (rule set, perturbed robot) pair.\n",
         );
+        s.push_str(
+            "\n| arm | controller | stroke speed | boat motion | learned on | episodes | fine-tuning on physics |\n|---|---|---:|---|---|---:|---:|\n",
+        );
+        for a in &self.arms {
+            let r = a.row();
+            s.push_str(&format!(
+                "| {} | {} | {} | {} | {} | {} | {} |\n",
+                r.arm,
+                r.execution,
+                r.stroke_speed,
+                if r.table_keys > 0 {
+                    format!("measured table ({} keys)", r.table_keys)
+                } else {
+                    "linear (eqs 16–22)".into()
+                },
+                r.learn_on,
+                r.episodes,
+                r.fine_tune_episodes
+            ));
+        }
         for a in &self.arms {
             s.push_str(&format!(
                 "\n## {}\n\n| seed | boat: goals in last {} | nominal: goal | steps | falls | drift | transfers | family robots transferred to |\n|---:|---:|:---:|---:|---:|---:|:---:|---:|\n",
