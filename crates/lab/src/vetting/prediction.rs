@@ -1,9 +1,12 @@
 //! How well a boat model predicts the physics trials, move by move (`boat_prediction`;
-//! not part of the verdict).
+//! not part of the verdict), as the boat moves them: under the trials' controller, by
+//! its measured table where it has one.
 
 use crate::vetting::report::{BoatPrediction, VetStep};
-use gaitlab_boat::BoatParams;
+use gaitlab_boat::table::MotionIndex;
+use gaitlab_boat::{predict, BoatParams};
 use gaitlab_core::body::Pose;
+use gaitlab_core::execution::Execution;
 use gaitlab_core::task::TaskParams;
 
 /// Squared and signed errors of the boat's predictions over one trial's stable moves.
@@ -15,9 +18,17 @@ struct PredictionSums {
     sq_lat: f64,
     sum_v: f64,
     sum_t: f64,
+    /// Moves whose key the measured table holds.
+    covered: usize,
 }
 
-fn prediction_sums(steps: &[VetStep], task: &TaskParams, boat: &BoatParams) -> PredictionSums {
+fn prediction_sums(
+    steps: &[VetStep],
+    task: &TaskParams,
+    boat: &BoatParams,
+    index: &MotionIndex,
+    execution: Execution,
+) -> PredictionSums {
     let mut acc = PredictionSums::default();
     let mut prev_cmd = task.start_command;
     let mut prev = task.start_pose();
@@ -28,13 +39,15 @@ fn prediction_sums(steps: &[VetStep], task: &TaskParams, boat: &BoatParams) -> P
             theta: s.record.theta,
         };
         if s.observation.stable {
-            let m = gaitlab_boat::motion(&prev_cmd, &s.record.command, boat);
+            let (m, lateral, entry) = predict(boat, index, execution, &prev_cmd, &s.record.command);
             let d = prev.displacement_to(&now);
             let (ev, et) = (m.dv_cm - d.forward_cm, m.dtheta_deg - d.rotation_deg);
+            let el = lateral - d.lateral_cm;
             acc.n += 1;
+            acc.covered += entry.is_some() as usize;
             acc.sq_v += ev * ev;
             acc.sq_t += et * et;
-            acc.sq_lat += d.lateral_cm * d.lateral_cm;
+            acc.sq_lat += el * el;
             acc.sum_v += ev;
             acc.sum_t += et;
             prev_cmd = s.record.command;
@@ -45,17 +58,21 @@ fn prediction_sums(steps: &[VetStep], task: &TaskParams, boat: &BoatParams) -> P
     acc
 }
 
-/// The boat's prediction error over all trials of a vetting.
+/// The boat's prediction error over all trials of a vetting, its moves executed under
+/// `execution`.
 pub fn boat_prediction(
     steps: &[VetStep],
     task: &TaskParams,
     boat: &BoatParams,
     source: &str,
+    execution: Execution,
 ) -> BoatPrediction {
     let mut a = PredictionSums::default();
+    let index = MotionIndex::new(&boat.table);
     for trial in steps.chunk_by(|x, y| x.trial == y.trial) {
-        let t = prediction_sums(trial, task, boat);
+        let t = prediction_sums(trial, task, boat, &index, execution);
         a.n += t.n;
+        a.covered += t.covered;
         a.sq_v += t.sq_v;
         a.sq_t += t.sq_t;
         a.sq_lat += t.sq_lat;
@@ -73,6 +90,8 @@ pub fn boat_prediction(
         rms_error_dv_cm: (a.sq_v / n).sqrt(),
         rms_error_dtheta_deg: (a.sq_t / n).sqrt(),
         rms_lateral_cm: (a.sq_lat / n).sqrt(),
+        table_keys: boat.table.len(),
+        table_coverage: (!boat.table.is_empty()).then(|| a.covered as f64 / n),
         mean_error_dv_cm: a.sum_v / n,
         mean_error_dtheta_deg: a.sum_t / n,
     }
@@ -127,7 +146,7 @@ mod tests {
         let truth = BoatParams::default();
         let steps = boat_steps(&truth, &task);
         assert!(!steps[1].observation.stable, "11113333 falls");
-        let p = boat_prediction(&steps, &task, &truth, "rule set");
+        let p = boat_prediction(&steps, &task, &truth, "rule set", Execution::Simultaneous);
         assert_eq!(p.moves, 4, "the fall is not a move");
         assert!(
             p.rms_error_dv_cm < 1e-9 && p.rms_error_dtheta_deg < 1e-9,
@@ -141,7 +160,7 @@ mod tests {
             c_theta: 1.74,
             ..truth.clone()
         };
-        let w = boat_prediction(&steps, &task, &wrong, "x.toml");
+        let w = boat_prediction(&steps, &task, &wrong, "x.toml", Execution::Simultaneous);
         let mut sq_v = 0.0;
         let mut sq_t = 0.0;
         let mut prev = task.start_command;
@@ -161,5 +180,39 @@ mod tests {
         );
         assert!(w.mean_error_dv_cm > 0.0 && w.rms_error_dv_cm > 3.9);
         assert_eq!(w.source, "x.toml");
+    }
+
+    #[test]
+    fn a_measured_table_predicts_the_moves_it_holds_sideways_too() {
+        use gaitlab_boat::table::{build_table, MeasuredMove};
+        let task = TaskParams::default();
+        // Example 1's key, as a table boat would have measured it: forward, left, turning.
+        let truth = BoatParams {
+            table: build_table(&[MeasuredMove {
+                key: ((4, 0), (4, 0)),
+                dv_cm: 7.0,
+                lateral_cm: -0.9,
+                dtheta_deg: 0.5,
+            }]),
+            ..BoatParams::default()
+        };
+        let steps = boat_steps(&truth, &task);
+        let p = boat_prediction(&steps, &task, &truth, "table", Execution::Simultaneous);
+        assert!(p.rms_error_dv_cm < 1e-9 && p.rms_lateral_cm < 1e-9, "{p:?}");
+        assert_eq!(p.table_keys, 1);
+        // 22222222 from standing is the only move of the four with that key.
+        assert_eq!(p.table_coverage, Some(0.25));
+        // The linear boat misses the table's sideways motion on that move.
+        let linear = boat_prediction(
+            &steps,
+            &task,
+            &BoatParams::default(),
+            "l",
+            Execution::Simultaneous,
+        );
+        assert!(
+            (linear.rms_lateral_cm - (0.81f64 / 4.0).sqrt()).abs() < 1e-9,
+            "{linear:?}"
+        );
     }
 }

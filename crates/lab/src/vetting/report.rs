@@ -151,11 +151,22 @@ pub struct BoatPrediction {
     pub moves: usize,
     pub rms_error_dv_cm: f64,
     pub rms_error_dtheta_deg: f64,
-    /// Measured sideways motion, which the boat never predicts.
+    /// RMS sideways error: the measured sideways motion, which the linear boat never
+    /// predicts, less what a measured table predicts.
     pub rms_lateral_cm: f64,
+    /// Keys of the boat's measured motion table (0: the linear boat), and the share of
+    /// the moves whose key it holds.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub table_keys: usize,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub table_coverage: Option<f64>,
     /// Mean predicted minus measured Δv and Δθ: a boat that overestimates is positive.
     pub mean_error_dv_cm: f64,
     pub mean_error_dtheta_deg: f64,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 /// One command of a trial on the physics model (the step log).

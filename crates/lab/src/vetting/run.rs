@@ -153,7 +153,13 @@ pub fn vet_with_boat(
             reason,
         },
         trials: reports,
-        boat_prediction: Some(boat_prediction(&steps, &task, boat.0, boat.1)),
+        boat_prediction: Some(boat_prediction(
+            &steps,
+            &task,
+            boat.0,
+            boat.1,
+            rules.params.controller.execution,
+        )),
     };
     Ok(Vetting { report, steps })
 }
