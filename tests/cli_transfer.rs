@@ -166,3 +166,34 @@ fn calibrate_measures_a_table_that_learning_reads() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(rules(&run).params.boat.table, file.boat.table);
 }
+
+#[test]
+fn learning_on_physics_from_scratch_runs_its_episodes_there() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = "name = \"p\"\nseeds = [3]\nepisodes = 2\nlearn_on = \"physics\"\n\
+                [task]\nmax_steps = 15\n[vet]\nenabled = false\n";
+    let f = write(dir.path(), "p.toml", text);
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    for out in [&a, &b] {
+        let o = gaitlab(&["experiment", s(&f), "--out", s(out), "--quiet"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let history = std::fs::read_to_string(a.join("seed-3/history.csv")).unwrap();
+    assert_eq!(history.lines().count(), 1 + 2, "{history}");
+    // Poses on physics are not the boat's round centimetres: the steps came from rapier,
+    // and they are reproducible.
+    let steps = std::fs::read(a.join("seed-3/steps.csv")).unwrap();
+    assert_eq!(steps, std::fs::read(b.join("seed-3/steps.csv")).unwrap());
+    let boat = write(
+        dir.path(),
+        "boat.toml",
+        &text.replace("learn_on = \"physics\"\n", ""),
+    );
+    let c = dir.path().join("c");
+    assert!(
+        gaitlab(&["experiment", s(&boat), "--out", s(&c), "--quiet"])
+            .status
+            .success()
+    );
+    assert_ne!(steps, std::fs::read(c.join("seed-3/steps.csv")).unwrap());
+}

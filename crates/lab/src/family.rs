@@ -25,6 +25,9 @@ pub struct Family {
     /// parameter's units (e.g. `friction = [0.5, 1.1]`). Names not given keep the
     /// nominal robot's value (or the experiment's `[set]`). Default: none.
     pub set: BTreeMap<String, [f64; 2]>,
+    /// End the family's trials at their first fall (as `vet.stop_at_fall`, for the
+    /// family only): the family table needs only verdicts. Default false.
+    pub stop_at_fall: bool,
 }
 
 impl Default for Family {
@@ -33,6 +36,7 @@ impl Default for Family {
             robots: 6,
             seed: 1,
             set: BTreeMap::new(),
+            stop_at_fall: false,
         }
     }
 }

@@ -11,7 +11,7 @@ use crate::files::{self};
 use crate::outputs::{self};
 use crate::parallel::parallel_map;
 use crate::ruleset::RuleSetFile;
-use crate::vetting::{self, PhysicsTarget, VetError};
+use crate::vetting::{self, PhysicsTarget, VetError, VetSettings};
 use gaitlab_physics::overrides::{self, Overrides};
 
 /// The vetting of every rule set on one robot of the perturbed family.
@@ -71,7 +71,10 @@ fn vet_family(
                 overrides: &members[j],
                 ..*target
             },
-            &exp.vet,
+            &VetSettings {
+                stop_at_fall: exp.vet.stop_at_fall || fam.stop_at_fall,
+                ..exp.vet.clone()
+            },
             on_command,
         )
     })
