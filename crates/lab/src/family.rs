@@ -104,6 +104,7 @@ mod tests {
             ]
             .into_iter()
             .collect(),
+            stop_at_fall: false,
         }
     }
 
