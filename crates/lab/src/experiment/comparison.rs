@@ -54,6 +54,9 @@ pub struct Comparison {
     /// The calibration the calibrated arms used, if any did.
     pub calibration: Option<Calibration>,
     pub arms: Vec<ArmResult>,
+    /// The family's trials ended at their first fall: its goals, steps, falls and
+    /// drift are partial.
+    pub family_stopped_at_fall: bool,
 }
 
 /// A row of `comparison.csv` (and of the Markdown table).
@@ -287,6 +290,8 @@ pub fn run(
         seeds: exp.seeds.clone(),
         calibration: cals.into_iter().next().map(|(_, c)| c),
         arms,
+        family_stopped_at_fall: exp.vet.stop_at_fall
+            || exp.family.as_ref().is_some_and(|f| f.stop_at_fall),
     };
     outputs::write_csv(&out.join("timing.csv"), &timing)?;
     let rows: Vec<ComparisonRow> = c.arms.iter().map(ArmResult::row).collect();
@@ -373,6 +378,11 @@ impl Comparison {
         s.push_str(
             "\nTransfer: the rule set reaches the goal on physics within the command cap with no fall (one trial, learning on, as the paper's trial motion). Family: every (rule set, perturbed robot) pair.\n",
         );
+        if self.family_stopped_at_fall {
+            s.push_str(
+                "The family's trials ended at their first fall (`stop_at_fall`): its transfer counts are exact, its goals, steps, falls and drift are those up to the first fall.\n",
+            );
+        }
         s.push_str(
             "\n| arm | controller | stroke speed | boat motion | learned on | episodes | fine-tuning on physics |\n|---|---|---:|---|---|---:|---:|\n",
         );
