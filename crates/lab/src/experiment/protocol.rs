@@ -132,6 +132,17 @@ pub fn run(
             learning_s,
             vetting_s,
         },
+        learned: format!(
+            "on the {} model{}",
+            match exp.learn_on {
+                LearnOn::Boat => "boat",
+                LearnOn::Physics => "physics",
+            },
+            match exp.fine_tune_episodes {
+                0 => String::new(),
+                k => format!(", then {k} on the physics model"),
+            }
+        ),
     };
     write_summary(exp, &result, &trajs, out)?;
     if let Some(sw) = &exp.sweep {

@@ -59,6 +59,9 @@ pub struct ExperimentResult {
     pub family: Vec<FamilyVet>,
     /// What the run cost on this machine (never written to a reproducible output).
     pub wall: WallTime,
+    /// Where the episodes ran, for the title: "on the boat model" (the paper), "on the
+    /// physics model", or with fine-tuning ", then K on the physics model" after it.
+    pub learned: String,
 }
 
 /// Wall-clock cost of an experiment's parts, s: learning (boat, physics and
@@ -175,10 +178,11 @@ impl ExperimentResult {
     fn seed_table(&self) -> String {
         let vetted = !self.transfers.is_empty();
         let mut s = format!(
-            "# {}: {} runs × {} episodes on the boat model{}\n\n",
+            "# {}: {} runs × {} episodes {}{}\n\n",
             self.name,
             self.runs.len(),
             self.episodes,
+            self.learned,
             if vetted {
                 ", each rule set vetted on the physics model"
             } else {
