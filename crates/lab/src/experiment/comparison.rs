@@ -345,8 +345,11 @@ impl Comparison {
         );
         for a in &self.arms {
             let r = a.row();
+            // Without a family its columns say so, rather than "0 of 0" and NaN.
+            let fam = r.family_pairs > 0;
+            let f = |text: String| if fam { text } else { "–".into() };
             s.push_str(&format!(
-                "| {} | {:.3} | {:.3} | {:.3} | {} | {} of {} | **{} of {}** | **{} of {}** ({:.0} %) | {} / {} of {} | {} / {} | {:.1} / {:.1} | {:.0}° / {:.0}° | {} |\n",
+                "| {} | {:.3} | {:.3} | {:.3} | {} | {} of {} | **{} of {}** | {} | {} / {} of {} | {} / {} | {:.1} / {} | {:.0}° / {} | {} |\n",
                 r.arm,
                 r.p,
                 r.c_v,
@@ -356,18 +359,21 @@ impl Comparison {
                 r.runs,
                 r.nominal_transferred,
                 r.runs,
-                r.family_transferred,
-                r.family_pairs,
-                100.0 * r.family_transferred as f64 / r.family_pairs.max(1) as f64,
+                f(format!(
+                    "**{} of {}** ({:.0} %)",
+                    r.family_transferred,
+                    r.family_pairs,
+                    100.0 * r.family_transferred as f64 / r.family_pairs.max(1) as f64
+                )),
                 r.nominal_reached_goal,
-                r.family_reached_goal,
+                f(r.family_reached_goal.to_string()),
                 r.family_pairs.max(r.runs),
                 opt_f(r.nominal_median_steps_to_goal),
                 opt_f(r.family_median_steps_to_goal),
                 r.nominal_mean_falls,
-                r.family_mean_falls,
+                f(format!("{:.1}", r.family_mean_falls)),
                 r.nominal_median_abs_drift_deg,
-                r.family_median_abs_drift_deg,
+                f(format!("{:.0}°", r.family_median_abs_drift_deg)),
                 if r.nominal_seeds.is_empty() {
                     "none".into()
                 } else {
