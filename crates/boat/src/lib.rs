@@ -12,8 +12,8 @@ pub mod params;
 pub mod table;
 
 pub use model::{
-    advance, motion, motion_of_counts, move_motion, predict, side_force, stroke_counts,
-    transition_supports, BoatModel, BoatMotion, BoatStep, SideCounts,
+    advance, motion, motion_of_counts, move_motion, phase_supports, predict, side_force,
+    stroke_counts, transition_supports, BoatModel, BoatMotion, BoatStep, SideCounts,
 };
 pub use noise::BoatNoise;
 pub use params::{BoatParams, Support, TurnConvention};

@@ -211,7 +211,7 @@ impl BoatModel {
     /// A boat for the run `seed`: its noise stream is seeded by `noise.seed` or else by
     /// the run's seed.
     pub fn for_run(robot: RobotSpec, params: BoatParams, seed: u64) -> Self {
-        let given_table = params.table.clone();
+        let index = MotionIndex::new(&params.table);
         let mut noise_rng = ChaCha8Rng::seed_from_u64(params.noise.seed.unwrap_or(seed));
         noise_rng.set_stream(NOISE_STREAM);
         BoatModel {
@@ -219,7 +219,7 @@ impl BoatModel {
             episode: params,
             noise_rng,
             margins: MarginTable::new(robot),
-            index: MotionIndex::new(&given_table),
+            index,
             controller: Controller::default(),
             command: Command::STANDING,
             pose: Pose::default(),
@@ -293,14 +293,10 @@ impl BoatModel {
         let mut stable = is_stable(margin, self.episode.min_margin);
         let execution = self.controller.execution;
         if stable && execution != Execution::Simultaneous {
-            // Every phase's support, at its start and its end.
-            let mut at = self.command;
-            for phase in phases(execution, &self.command, to) {
-                let (a, b) = transition_supports(&at, &phase.to);
-                stable &= is_stable(self.margins.margin(&a), self.episode.min_margin)
-                    && is_stable(self.margins.margin(&b), self.episode.min_margin);
-                at = phase.to;
-            }
+            let min = self.episode.min_margin;
+            stable = phase_supports(execution, &self.command, to)
+                .iter()
+                .all(|c| is_stable(self.margins.margin(c), min));
         } else if stable && self.episode.support == Support::Transition {
             let (a, b) = transition_supports(&self.command, to);
             stable = is_stable(self.margins.margin(&a), self.episode.min_margin)
@@ -391,6 +387,21 @@ pub fn transition_supports(from: &Command, to: &Command) -> (Command, Command) {
         out
     };
     (lift(from), lift(to))
+}
+
+/// The supports of every phase of the move `from → to` under `execution`, at each
+/// phase's start and end ([`transition_supports`] of each phase, in order): what a phased
+/// move must hold. The stability test, the calibration's design and the measured
+/// table's moves all check these.
+pub fn phase_supports(execution: Execution, from: &Command, to: &Command) -> Vec<Command> {
+    let mut out = Vec::new();
+    let mut at = *from;
+    for phase in phases(execution, from, to) {
+        let (a, b) = transition_supports(&at, &phase.to);
+        out.extend([a, b]);
+        at = phase.to;
+    }
+    out
 }
 
 impl Body for BoatModel {

@@ -6,9 +6,9 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use gaitlab_boat::{transition_supports, SideCounts};
+use gaitlab_boat::{phase_supports, SideCounts};
 use gaitlab_core::action::{Command, Leg, LegAction, N_LEGS};
-use gaitlab_core::execution::{phases, Execution};
+use gaitlab_core::execution::Execution;
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::stability::MarginTable;
 
@@ -165,12 +165,7 @@ pub fn design(
     let mut margins = MarginTable::new(robot.clone());
     let mut ok = |from: &Command, to: &Command| {
         let mut stances = vec![*from, *to];
-        let mut at = *from;
-        for phase in phases(execution, from, to) {
-            let (a, b) = transition_supports(&at, &phase.to);
-            stances.extend([a, b]);
-            at = phase.to;
-        }
+        stances.extend(phase_supports(execution, from, to));
         stances
             .iter()
             .all(|c| margins.margin(c).is_some_and(|m| m >= settings.min_margin))

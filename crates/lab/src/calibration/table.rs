@@ -13,9 +13,9 @@ use crate::calibration::design::Transition;
 use crate::calibration::measure::{measure, Measurement};
 use crate::vetting::PhysicsTarget;
 use gaitlab_boat::table::{build_table, move_key, MeasuredMove, MotionEntry, MotionIndex};
-use gaitlab_boat::{predict, stroke_counts, BoatParams};
+use gaitlab_boat::{phase_supports, predict, stroke_counts, BoatParams};
 use gaitlab_core::action::{Command, N_COMMANDS};
-use gaitlab_core::execution::{phases, Controller, Execution};
+use gaitlab_core::execution::{Controller, Execution};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::stability::MarginTable;
 use gaitlab_physics::PhysicsError;
@@ -69,14 +69,7 @@ pub fn random_moves(
         if from == to || !ok(&from) || !ok(&to) {
             continue;
         }
-        let mut at = from;
-        let mut held = true;
-        for p in phases(execution, &from, &to) {
-            let (a, b) = gaitlab_boat::transition_supports(&at, &p.to);
-            held &= ok(&a) && ok(&b);
-            at = p.to;
-        }
-        if held {
+        if phase_supports(execution, &from, &to).iter().all(&mut ok) {
             out.push(Transition {
                 name: format!("table {}", out.len() + 1),
                 from,
@@ -214,11 +207,8 @@ mod tests {
         let mut m = MarginTable::new(robot);
         for t in &a {
             assert_ne!(t.from, t.to);
-            let mut at = t.from;
-            for p in phases(Execution::LandSweepLift, &t.from, &t.to) {
-                let (x, y) = gaitlab_boat::transition_supports(&at, &p.to);
-                assert!(m.margin(&x).unwrap() >= 0.02 && m.margin(&y).unwrap() >= 0.02);
-                at = p.to;
+            for c in phase_supports(Execution::LandSweepLift, &t.from, &t.to) {
+                assert!(m.margin(&c).unwrap() >= 0.02);
             }
         }
     }

@@ -192,6 +192,14 @@ pub fn calibration_dir(controller: &Controller) -> String {
     d
 }
 
+/// The controller an arm learns, is calibrated and vetted under: its own, else the
+/// experiment's.
+fn arm_controller(exp: &ExperimentFile, arm: &experiment::Arm) -> Controller {
+    arm.controller
+        .clone()
+        .unwrap_or_else(|| exp.controller.clone())
+}
+
 /// The experiment one arm runs: the file with the arm's boat, controller, episodes,
 /// learning body and fine-tuning.
 pub fn arm_experiment(
@@ -202,10 +210,7 @@ pub fn arm_experiment(
     ExperimentFile {
         name: format!("{} / {}", exp.name, arm.name),
         boat,
-        controller: arm
-            .controller
-            .clone()
-            .unwrap_or_else(|| exp.controller.clone()),
+        controller: arm_controller(exp, arm),
         episodes: arm.episodes.unwrap_or(exp.episodes),
         learn_on: arm.learn_on.unwrap_or(exp.learn_on),
         fine_tune_episodes: arm.fine_tune_episodes.unwrap_or(exp.fine_tune_episodes),
@@ -232,10 +237,7 @@ pub fn run(
     };
     let mut cals: Vec<(Controller, Calibration)> = Vec::new();
     for arm in exp.arms.iter().filter(|a| a.calibrate) {
-        let controller = arm
-            .controller
-            .clone()
-            .unwrap_or_else(|| exp.controller.clone());
+        let controller = arm_controller(exp, arm);
         if cals.iter().any(|(c, _)| *c == controller) {
             continue;
         }
@@ -259,10 +261,7 @@ pub fn run(
     let mut arms = Vec::new();
     let mut timing = Vec::new();
     for arm in &exp.arms {
-        let controller = arm
-            .controller
-            .clone()
-            .unwrap_or_else(|| exp.controller.clone());
+        let controller = arm_controller(exp, arm);
         let cal = cals.iter().find(|(c, _)| *c == controller).map(|(_, c)| c);
         let boat = arm_boat(exp, arm, cal);
         let arm_exp = arm_experiment(exp, arm, boat.clone());
