@@ -59,9 +59,11 @@ pub fn run(a: LearnArgs) -> Result<()> {
     }
     exp.controller = a.controller.controller_over(&exp.controller)?;
     let episodes = a.episodes.unwrap_or(exp.episodes);
-    if episodes == 0 {
-        bail!("--episodes must be at least 1");
-    }
+    gaitlab_core::limits::check_count("--episodes", episodes, gaitlab_core::limits::MAX_EPISODES)
+        .and_then(|()| {
+            gaitlab_core::limits::check_total_steps("--episodes", episodes, exp.task.max_steps)
+        })
+        .map_err(anyhow::Error::msg)?;
     let seed = a.seed;
     let (robot, label) = exp.robot()?;
     let pb = progress(episodes as u64, false, "episodes");

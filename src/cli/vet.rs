@@ -5,11 +5,12 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-use anyhow::{bail, Result};
+use anyhow::Result;
 use clap::Args;
 
 use super::common::{set_help, QuietArgs};
 use super::progress::{progress, Ticker};
+use gaitlab_core::limits;
 use gaitlab_lab::calibration::params_file as boat_params;
 use gaitlab_lab::inputs;
 use gaitlab_lab::vetting::{self, PhysicsTarget, VetSettings};
@@ -68,9 +69,7 @@ pub struct VetArgs {
 }
 
 pub fn run(a: VetArgs) -> Result<ExitCode> {
-    if a.trials == 0 {
-        bail!("--trials must be at least 1");
-    }
+    limits::check_count("--trials", a.trials, limits::MAX_TRIALS).map_err(anyhow::Error::msg)?;
     let overrides = Overrides::parse(&a.set)?;
     let physics = inputs::load_physics(a.physics.as_deref())?;
     let (bytes, file) = inputs::read_rule_set(&a.rules)?;
@@ -95,6 +94,8 @@ pub fn run(a: VetArgs) -> Result<ExitCode> {
         seed: a.seed,
         stop_at_fall: a.stop_at_fall,
     };
+    limits::check_total_steps("--trials", a.trials, file.params.task.max_steps)
+        .map_err(anyhow::Error::msg)?;
     let total = (a.trials * file.params.task.max_steps) as u64;
     let pb = progress(total, a.progress.quiet, "commands");
     pb.set_message(format!("vetting {}", a.rules.display()));

@@ -102,6 +102,12 @@ impl BoatParams {
                 return Err(format!("boat.{name} must be finite, got {v}"));
             }
         }
+        // c_v = 0 predicts no forward motion for any command: nothing could be learned
+        // (the local reward pays forward motion). c_θ = 0 stays allowed: a boat that
+        // cannot turn is a meaningful ablation.
+        if self.c_v == 0.0 {
+            return Err("boat.c_v must not be 0 (the boat would never move forward)".into());
+        }
         self.noise.validate()?;
         crate::table::validate(&self.table)
     }

@@ -133,6 +133,7 @@ pub struct Command(pub [LegAction; N_LEGS]);
 
 /// Why a command string was rejected.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+/// `text` is the command as given, cut to a short excerpt (`limits::excerpt`).
 pub enum CommandParseError {
     #[error(
         "a command has 8 leg codes (L1 L2 L3 L4 R1 R2 R3 R4), got {len} characters in {text:?}"
@@ -204,7 +205,7 @@ impl FromStr for Command {
         let chars: Vec<char> = text.chars().collect();
         if chars.len() != N_LEGS {
             return Err(CommandParseError::Length {
-                text: text.to_string(),
+                text: crate::limits::excerpt(text),
                 len: chars.len(),
             });
         }
@@ -214,7 +215,7 @@ impl FromStr for Command {
                 .to_digit(10)
                 .and_then(|d| LegAction::from_code(d as u8))
                 .ok_or_else(|| CommandParseError::Code {
-                    text: text.to_string(),
+                    text: crate::limits::excerpt(text),
                     leg: Leg::ALL[i],
                     found: *c,
                 })?;

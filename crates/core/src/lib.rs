@@ -8,6 +8,7 @@ pub mod body;
 pub mod execution;
 pub mod history;
 pub mod interruptible;
+pub mod limits;
 pub mod oct1b;
 pub mod robot;
 pub mod stability;

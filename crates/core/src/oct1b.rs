@@ -35,7 +35,7 @@ pub fn urdf_text_or_embedded(path: Option<&Path>) -> Result<(String, String), Ur
     match path {
         Some(p) => {
             let file = p.display().to_string();
-            let xml = std::fs::read_to_string(p).map_err(|error| UrdfError::Read {
+            let xml = crate::limits::read_bounded_string(p).map_err(|error| UrdfError::Read {
                 file: file.clone(),
                 error,
             })?;

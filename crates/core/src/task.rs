@@ -127,9 +127,7 @@ impl TaskParams {
                 self.goal_radius
             ));
         }
-        if self.max_steps == 0 {
-            return Err("task.max_steps must be at least 1".into());
-        }
+        crate::limits::check_count("task.max_steps", self.max_steps, crate::limits::MAX_STEPS)?;
         if self.in_goal(&self.start_pose()) {
             return Err("task: the start lies inside the goal area".into());
         }

@@ -282,10 +282,9 @@ fn missing_file_names_the_path() {
     let e = robot_from_file(path).expect_err("missing file rejected");
     assert!(matches!(e, UrdfError::Read { .. }));
     assert!(e.to_string().contains("no/such/dir/oct1b.urdf"), "{e}");
-    assert!(
-        std::error::Error::source(&e).is_some(),
-        "io::Error kept as the source"
-    );
+    // The OS error is printed once: in the message, not again as a source.
+    assert!(std::error::Error::source(&e).is_none());
+    assert_eq!(e.to_string().matches("os error 2").count(), 1, "{e}");
 }
 
 #[test]
@@ -519,4 +518,21 @@ proptest! {
             prop_assert!(e.to_string().starts_with(LABEL), "{}", e);
         }
     }
+}
+
+#[test]
+fn a_collision_mesh_is_refused_by_link_and_element() {
+    let xml = edit(
+        &shipped(),
+        "link",
+        "body",
+        "<box size=\"0.40 0.16 0.05\"/>",
+        "<mesh filename=\"body.stl\"/>",
+    );
+    let e = robot_from_str(&xml, LABEL).expect_err("a collision mesh is refused");
+    assert!(matches!(e, UrdfError::CollisionMesh { .. }), "{e:?}");
+    assert_eq!(
+        e.to_string(),
+        format!("{LABEL}: link `body`: <collision> 0 is a <mesh> (body.stl); collision meshes are not loaded (docs/limits.md): give a <box>, <cylinder>, <capsule> or <sphere>")
+    );
 }

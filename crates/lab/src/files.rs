@@ -3,26 +3,28 @@
 //! old file or the new one, never half of one. Errors name the path.
 //!
 //! One file-mode policy for every output (JSON, CSV, Markdown, SVG): outputs are ordinary
-//! shareable files: 0644 on unix, whatever the umask, rather than the 0600 of a temporary
-//! file. Plots come here as SVG text from `gaitlab_plot` and are written by [`write_plot`].
+//! files: on unix 0666 less the umask (0644 under the usual umask 022), as `touch` would
+//! make them, rather than the 0600 of a temporary file. Plots come here as SVG text from `gaitlab_plot` and are written by [`write_plot`].
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use gaitlab_core::limits;
 use gaitlab_plot::PlotError;
 
-/// An I/O failure on a named file.
+/// An I/O failure on a named file. The OS error is part of the message and not also
+/// its `source`: printed with its chain (`{:#}`), it would appear twice.
 #[derive(Debug, thiserror::Error)]
 pub enum FileError {
-    #[error("cannot read {path}: {source}")]
+    #[error("cannot read {path}: {error}")]
     Read {
         path: PathBuf,
-        source: std::io::Error,
+        error: std::io::Error,
     },
-    #[error("cannot write {path}: {source}")]
+    #[error("cannot write {path}: {error}")]
     Write {
         path: PathBuf,
-        source: std::io::Error,
+        error: std::io::Error,
     },
 }
 
@@ -40,39 +42,53 @@ pub enum PlotWriteError {
     File(#[from] FileError),
 }
 
-/// Read a whole UTF-8 file.
+/// Read a whole UTF-8 file of at most [`limits::MAX_FILE_BYTES`] (docs/limits.md).
 pub fn read_to_string(path: &Path) -> Result<String, FileError> {
-    std::fs::read_to_string(path).map_err(|source| FileError::Read {
+    limits::read_bounded_string(path).map_err(|error| FileError::Read {
         path: path.to_path_buf(),
-        source,
+        error,
+    })
+}
+
+/// Read a whole file of at most [`limits::MAX_FILE_BYTES`] as bytes (docs/limits.md).
+pub fn read_bytes(path: &Path) -> Result<Vec<u8>, FileError> {
+    limits::read_bounded(path).map_err(|error| FileError::Read {
+        path: path.to_path_buf(),
+        error,
     })
 }
 
 /// Write `bytes` to `path` atomically (temp file in the same directory, then rename).
 /// Creates missing parent directories.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
-    let err = |source| FileError::Write {
+    let err = |error| FileError::Write {
         path: path.to_path_buf(),
-        source,
+        error,
     };
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
     std::fs::create_dir_all(dir).map_err(err)?;
-    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(err)?;
+    let mut tmp = temp_file_in(dir).map_err(err)?;
     tmp.write_all(bytes).map_err(err)?;
     tmp.as_file().sync_all().map_err(err)?;
-    // Temporary files are created 0600; set the outputs' mode before they appear.
+    tmp.persist(path).map_err(|e| err(e.error))?;
+    Ok(())
+}
+
+/// A temporary file in `dir` created with the mode of an ordinary new file: 0666 less
+/// the umask (0644 under the usual 022), rather than the 0600 temporary files get; the
+/// rename keeps it.
+fn temp_file_in(dir: &Path) -> std::io::Result<tempfile::NamedTempFile> {
+    let mut builder = tempfile::Builder::new();
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt as _;
-        tmp.as_file()
-            .set_permissions(std::fs::Permissions::from_mode(0o644))
-            .map_err(err)?;
+        // The mode given to open(2), which the kernel masks with the umask.
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
     }
-    tmp.persist(path).map_err(|e| err(e.error))?;
-    Ok(())
+    builder.tempfile_in(dir)
 }
 
 /// Write the SVG a `gaitlab_plot` figure returned to `path` (as [`write_atomic`]), or
@@ -129,20 +145,59 @@ mod tests {
 
     #[cfg(unix)]
     #[test]
-    fn outputs_are_written_0644() {
+    fn outputs_have_the_mode_of_an_ordinary_file() {
         use std::os::unix::fs::PermissionsExt as _;
         let dir = tempfile::tempdir().unwrap();
         let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
-        let json = dir.path().join("out.json");
-        write_atomic(&json, b"{}").unwrap();
-        assert_eq!(mode(&json), 0o644, "{:o}", mode(&json));
-        // Rewriting a file of another mode gives it the policy's.
-        std::fs::set_permissions(&json, std::fs::Permissions::from_mode(0o600)).unwrap();
-        write_atomic(&json, b"[]").unwrap();
-        assert_eq!(mode(&json), 0o644, "{:o}", mode(&json));
-        let svg = dir.path().join("plot.svg");
-        write_plot(&svg, Ok("<svg/>".into())).unwrap();
-        assert_eq!(mode(&svg), 0o644, "{:o}", mode(&svg));
+        // What the umask makes of an ordinary new file (0644 under 022).
+        let plain = dir.path().join("plain");
+        std::fs::File::create(&plain).unwrap();
+        let expected = mode(&plain);
+        for name in ["out.json", "out.csv", "plot.svg"] {
+            let p = dir.path().join(name);
+            if name.ends_with(".svg") {
+                write_plot(&p, Ok("<svg/>".into())).unwrap();
+            } else {
+                write_atomic(&p, b"{}").unwrap();
+            }
+            assert_eq!(mode(&p), expected, "{name}: {:o}", mode(&p));
+            // Rewriting a file of another mode gives it the policy's.
+            std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o600)).unwrap();
+            write_atomic(&p, b"[]").unwrap();
+            assert_eq!(mode(&p), expected, "{name}: {:o}", mode(&p));
+        }
+    }
+
+    #[test]
+    fn os_errors_are_printed_once() {
+        let e = read_to_string(Path::new("/nonexistent/x.toml")).unwrap_err();
+        let chained = anyhow_like(&e);
+        assert_eq!(chained.matches("os error 2").count(), 1, "{chained}");
+    }
+
+    /// The message with its source chain, as anyhow's `{:#}` prints it.
+    fn anyhow_like(e: &dyn std::error::Error) -> String {
+        let mut s = e.to_string();
+        let mut source = e.source();
+        while let Some(inner) = source {
+            s.push_str(&format!(": {inner}"));
+            source = inner.source();
+        }
+        s
+    }
+
+    #[test]
+    fn reading_stops_at_the_size_limit() {
+        let e = read_to_string(Path::new("/dev/zero"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("cannot read /dev/zero: larger than the limit of 64 MiB"),
+            "{e}"
+        );
+        let e = read_bytes(Path::new("/dev/zero")).unwrap_err().to_string();
+        assert!(e.contains("64 MiB"), "{e}");
+        assert_eq!(limits::MAX_FILE_BYTES, 64 << 20);
     }
 
     #[test]

@@ -7,6 +7,7 @@ use crate::files::{self, FileError};
 use gaitlab_boat::{BoatModel, BoatParams, TurnConvention};
 use gaitlab_core::action::{Command, CommandParseError};
 use gaitlab_core::body::{Body, Pose};
+use gaitlab_core::limits;
 use gaitlab_core::urdf::UrdfError;
 
 /// The header of [`run_on_boat`]'s CSV.
@@ -23,13 +24,16 @@ pub enum GaitFileError {
         line: usize,
         source: CommandParseError,
     },
+    #[error("{}: more than {} commands (docs/limits.md)", .path.display(), limits::MAX_COMMANDS)]
+    TooMany { path: PathBuf },
     #[error("{}: no commands (the first line is the starting configuration)", .path.display())]
     Empty { path: PathBuf },
     #[error(transparent)]
     Urdf(#[from] UrdfError),
 }
 
-/// Parse a command file: (line number, command) for each non-blank, non-comment line.
+/// Parse a command file (at most `limits::MAX_FILE_BYTES` and `limits::MAX_COMMANDS`):
+/// (line number, command) for each non-blank, non-comment line.
 /// A file without any command is an error: its first command is the starting
 /// configuration.
 pub(crate) fn read_commands(path: &Path) -> Result<Vec<(usize, Command)>, GaitFileError> {
@@ -39,6 +43,11 @@ pub(crate) fn read_commands(path: &Path) -> Result<Vec<(usize, Command)>, GaitFi
         let t = line.trim();
         if t.is_empty() || t.starts_with('#') {
             continue;
+        }
+        if out.len() == limits::MAX_COMMANDS {
+            return Err(GaitFileError::TooMany {
+                path: path.to_path_buf(),
+            });
         }
         let c: Command = t.parse().map_err(|source| GaitFileError::BadCommand {
             path: path.to_path_buf(),

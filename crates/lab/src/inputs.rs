@@ -20,12 +20,6 @@ pub enum InputError {
     /// A physics parameter file that does not parse or whose values are out of range.
     #[error("{}: {message}", .path.display())]
     Physics { path: PathBuf, message: String },
-    /// A rule set whose bytes cannot be read.
-    #[error("{}: cannot read", .path.display())]
-    RuleSetRead {
-        path: PathBuf,
-        source: std::io::Error,
-    },
     #[error("{}: not UTF-8 text", .path.display())]
     NotUtf8 { path: PathBuf },
     #[error(transparent)]
@@ -36,6 +30,14 @@ pub enum InputError {
     RecordedUrdf {
         rules: PathBuf,
         source: Box<UrdfError>,
+    },
+    /// The URDF a rule set names is not the file it was learned with.
+    #[error("{}: field `urdf`: {} has changed since the rule set was learned (SHA-256 {found}, recorded {recorded})", .rules.display(), .urdf.display())]
+    UrdfChanged {
+        rules: PathBuf,
+        urdf: PathBuf,
+        recorded: String,
+        found: String,
     },
 }
 
@@ -78,10 +80,7 @@ pub fn load_hardware(
 
 /// A rule set file: its exact bytes (vetting and deployment hash them) and its contents.
 pub fn read_rule_set(rules: &Path) -> Result<(Vec<u8>, RuleSetFile), InputError> {
-    let bytes = std::fs::read(rules).map_err(|source| InputError::RuleSetRead {
-        path: rules.to_path_buf(),
-        source,
-    })?;
+    let bytes = files::read_bytes(rules)?;
     let text = String::from_utf8(bytes.clone()).map_err(|_| InputError::NotUtf8 {
         path: rules.to_path_buf(),
     })?;
@@ -90,24 +89,51 @@ pub fn read_rule_set(rules: &Path) -> Result<(Vec<u8>, RuleSetFile), InputError>
 }
 
 /// The text and label of the URDF the rule set `file` (read from `rules`) was learned
-/// with.
+/// with: the embedded model, or the file `urdf` names (relative to the rule set's
+/// directory), whose SHA-256 must be the recorded one.
 pub fn recorded_urdf(file: &RuleSetFile, rules: &Path) -> Result<(String, String), InputError> {
-    gaitlab_core::oct1b::urdf_text_or_embedded(file.urdf_path()).map_err(|source| {
-        InputError::RecordedUrdf {
-            rules: rules.to_path_buf(),
-            source: Box::new(source),
+    let recorded = |source| InputError::RecordedUrdf {
+        rules: rules.to_path_buf(),
+        source: Box::new(source),
+    };
+    let Some(path) = file.urdf_path(rules) else {
+        return gaitlab_core::oct1b::urdf_text_or_embedded(None).map_err(recorded);
+    };
+    let label = path.display().to_string();
+    let bytes = gaitlab_core::limits::read_bounded(&path).map_err(|error| {
+        recorded(UrdfError::Read {
+            file: label.clone(),
+            error,
+        })
+    })?;
+    if let Some(expected) = &file.urdf_sha256 {
+        let found = crate::provenance::sha256_hex(&bytes);
+        if !found.eq_ignore_ascii_case(expected) {
+            return Err(InputError::UrdfChanged {
+                rules: rules.to_path_buf(),
+                urdf: path,
+                recorded: expected.clone(),
+                found,
+            });
         }
-    })
+    }
+    let xml = String::from_utf8(bytes).map_err(|_| {
+        recorded(UrdfError::Read {
+            file: label.clone(),
+            error: std::io::Error::new(std::io::ErrorKind::InvalidData, "not UTF-8 text"),
+        })
+    })?;
+    Ok((xml, label))
 }
 
-/// The robot the rule set `file` (read from `rules`) was learned with.
+/// The robot the rule set `file` (read from `rules`) was learned with (as
+/// [`recorded_urdf`] finds it).
 pub fn recorded_robot(file: &RuleSetFile, rules: &Path) -> Result<RobotSpec, InputError> {
-    gaitlab_core::oct1b::robot_or_embedded(file.urdf_path())
-        .map(|(robot, _)| robot)
-        .map_err(|source| InputError::RecordedUrdf {
-            rules: rules.to_path_buf(),
-            source: Box::new(source),
-        })
+    let (xml, label) = recorded_urdf(file, rules)?;
+    gaitlab_core::urdf::robot_from_str(&xml, &label).map_err(|source| InputError::RecordedUrdf {
+        rules: rules.to_path_buf(),
+        source: Box::new(source),
+    })
 }
 
 #[cfg(test)]
@@ -139,9 +165,12 @@ mod tests {
         let e = read_rule_set(&p).unwrap_err();
         assert_eq!(e.to_string(), format!("{}: not UTF-8 text", p.display()));
         let missing = dir.path().join("none.json");
-        let e = read_rule_set(&missing).unwrap_err();
-        assert_eq!(e.to_string(), format!("{}: cannot read", missing.display()));
-        assert!(std::error::Error::source(&e).is_some());
+        let e = read_rule_set(&missing).unwrap_err().to_string();
+        assert!(
+            e.starts_with(&format!("cannot read {}: ", missing.display())),
+            "{e}"
+        );
+        assert_eq!(e.matches("os error 2").count(), 1, "{e}");
     }
 
     #[test]

@@ -23,8 +23,16 @@ pub struct RuleSetFile {
     pub seed: u64,
     /// Episodes learned.
     pub episodes: usize,
-    /// Where the robot description came from (a path or "embedded").
+    /// The robot description: "models/oct1b.urdf (embedded)", or the URDF file's path
+    /// relative to the rule set's directory (so that the rule set finds it from any
+    /// working directory), with its SHA-256 in `urdf_sha256`. A rule set without
+    /// `urdf_sha256` (written before it existed) names its URDF relative to the
+    /// directory `learn` ran in (docs/limits.md, "Paths").
     pub urdf: String,
+    /// SHA-256 of the URDF file's bytes, checked when the rule set is used: a changed
+    /// URDF is refused by name. Absent for the embedded model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub urdf_sha256: Option<String>,
     /// Every parameter the run used.
     pub params: LearningParams,
     /// Learning statistics of the run.
@@ -67,6 +75,7 @@ impl RuleSetFile {
             seed,
             episodes,
             urdf,
+            urdf_sha256: None,
             params,
             summary,
             sensor_ranges: system.ranges().clone(),
@@ -88,9 +97,53 @@ impl RuleSetFile {
         )
     }
 
-    /// The URDF file the rule set was learned with, or `None` for the embedded model.
-    pub fn urdf_path(&self) -> Option<&Path> {
-        (self.urdf != gaitlab_core::oct1b::EMBEDDED_URDF_LABEL).then(|| Path::new(&self.urdf))
+    /// The URDF file the rule set read from `rules` was learned with, as a path usable
+    /// from the current directory, or `None` for the embedded model. With `urdf_sha256`
+    /// a relative `urdf` is relative to the rule set's directory; without it (an older
+    /// rule set) to the current directory, as it was written.
+    pub fn urdf_path(&self, rules: &Path) -> Option<PathBuf> {
+        if self.urdf == gaitlab_core::oct1b::EMBEDDED_URDF_LABEL {
+            return None;
+        }
+        let urdf = Path::new(&self.urdf);
+        Some(match &self.urdf_sha256 {
+            Some(_) if urdf.is_relative() => parent_dir(rules).join(urdf),
+            _ => urdf.to_path_buf(),
+        })
+    }
+
+    /// This rule set as it is written to `path`: a URDF named relative to the current
+    /// directory (as a learning run names it) is renamed relative to `path`'s directory
+    /// and its SHA-256 recorded. A rule set already placed (it has `urdf_sha256`) is
+    /// written as it is.
+    fn placed_at(&self, path: &Path) -> Result<Self, RuleSetError> {
+        let mut placed = self.clone();
+        if self.urdf == gaitlab_core::oct1b::EMBEDDED_URDF_LABEL || self.urdf_sha256.is_some() {
+            return Ok(placed);
+        }
+        let urdf = Path::new(&self.urdf);
+        let invalid = |message: String| RuleSetError::Invalid {
+            path: path.to_path_buf(),
+            message,
+        };
+        let bytes = files::read_bytes(urdf)?;
+        placed.urdf_sha256 = Some(crate::provenance::sha256_hex(&bytes));
+        let dir = parent_dir(path);
+        std::fs::create_dir_all(dir).map_err(|error| FileError::Write {
+            path: dir.to_path_buf(),
+            error,
+        })?;
+        let canonical = |p: &Path| {
+            p.canonicalize()
+                .map_err(|e| invalid(format!("urdf: cannot resolve {}: {e}", p.display())))
+        };
+        let (urdf_abs, dir_abs) = (canonical(urdf)?, canonical(dir)?);
+        let relative = relative_path(&dir_abs, &urdf_abs);
+        placed.urdf = relative
+            .to_str()
+            .ok_or_else(|| invalid(format!("urdf: {} is not UTF-8", relative.display())))?
+            .to_string();
+        Ok(placed)
     }
 
     /// The JSON text, pretty-printed, ending in a newline.
@@ -100,12 +153,15 @@ impl RuleSetFile {
         Ok(s)
     }
 
-    /// Write atomically.
+    /// Write atomically, the URDF named relative to `path`'s directory (see `urdf`).
     pub fn save(&self, path: &Path) -> Result<(), RuleSetError> {
-        let text = self.to_json().map_err(|e| RuleSetError::Encode {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
+        let text = self
+            .placed_at(path)?
+            .to_json()
+            .map_err(|e| RuleSetError::Encode {
+                path: path.to_path_buf(),
+                message: e.to_string(),
+            })?;
         files::write_atomic(path, text.as_bytes())?;
         Ok(())
     }
@@ -137,6 +193,17 @@ impl RuleSetFile {
             path: path.to_path_buf(),
             message: e.to_string(),
         })?;
+        if let Some(h) = &file.urdf_sha256 {
+            if h.len() != 64 || !h.bytes().all(|b| b.is_ascii_hexdigit()) {
+                return Err(RuleSetError::Invalid {
+                    path: path.to_path_buf(),
+                    message: format!(
+                        "urdf_sha256 must be 64 hex digits, got {:?}",
+                        gaitlab_core::limits::excerpt(h)
+                    ),
+                });
+            }
+        }
         file.params
             .validate()
             .map_err(|message| RuleSetError::Invalid {
@@ -150,7 +217,7 @@ impl RuleSetFile {
         Ok(file)
     }
 
-    /// Read and validate a rule set file.
+    /// Read and validate a rule set file (at most `limits::MAX_FILE_BYTES`).
     pub fn load(path: &Path) -> Result<Self, RuleSetError> {
         let text = files::read_to_string(path)?;
         Self::from_json(&text, path)
@@ -165,4 +232,27 @@ impl RuleSetFile {
             self.next_id,
         )
     }
+}
+
+/// The directory of `path` ("." for a bare file name).
+fn parent_dir(path: &Path) -> &Path {
+    match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    }
+}
+
+/// `to` relative to the directory `from`, both absolute and canonical: `..` for every
+/// component of `from` past their common prefix, then the rest of `to`.
+fn relative_path(from: &Path, to: &Path) -> PathBuf {
+    let (from, to): (Vec<_>, Vec<_>) = (from.components().collect(), to.components().collect());
+    let common = from.iter().zip(&to).take_while(|(a, b)| a == b).count();
+    let mut out = PathBuf::new();
+    for _ in common..from.len() {
+        out.push("..");
+    }
+    for c in &to[common..] {
+        out.push(c);
+    }
+    out
 }

@@ -240,10 +240,11 @@ fn default_zero_offset_ticks() -> u32 {
 /// the field, and the joint when the field is a joint's.
 #[derive(Debug, thiserror::Error)]
 pub enum HardwareError {
-    #[error("{path}: cannot read the hardware map: {source}")]
+    /// The OS error is in the message, not also the `source` (it would print twice).
+    #[error("{path}: cannot read the hardware map: {error}")]
     Read {
         path: PathBuf,
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// Not TOML, a wrong type, a missing or unknown field (toml's message names it).
     #[error("{path}: {message}")]
@@ -344,9 +345,11 @@ pub enum TargetError {
 impl HardwareMap {
     /// Read a hardware map and check it against `robot`.
     pub fn load(path: &Path, robot: &RobotSpec) -> Result<Self, HardwareError> {
-        let text = std::fs::read_to_string(path).map_err(|source| HardwareError::Read {
-            path: path.to_path_buf(),
-            source,
+        let text = gaitlab_core::limits::read_bounded_string(path).map_err(|error| {
+            HardwareError::Read {
+                path: path.to_path_buf(),
+                error,
+            }
         })?;
         Self::from_toml(&text, path, robot)
     }

@@ -129,6 +129,14 @@ impl Model<'_> {
             let what = format!("<collision> {k}");
             self.pose(&element, &format!("{what} origin"), &collision.origin)?;
             self.geometry(&element, &what, &collision.geometry)?;
+            if let Geometry::Mesh { filename, .. } = &collision.geometry {
+                return Err(UrdfError::CollisionMesh {
+                    file: self.file(),
+                    link: link.name.clone(),
+                    index: k,
+                    filename: crate::limits::excerpt(filename),
+                });
+            }
         }
         Ok(())
     }

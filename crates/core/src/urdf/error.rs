@@ -6,12 +6,10 @@ use crate::action::Leg;
 /// Why a URDF was rejected. `file` is the path or label the URDF was read from.
 #[derive(Debug, thiserror::Error)]
 pub enum UrdfError {
+    /// The OS error is in the message, not also the `source` (printed with its chain it
+    /// would appear twice).
     #[error("{file}: cannot read the URDF: {error}")]
-    Read {
-        file: String,
-        #[source]
-        error: std::io::Error,
-    },
+    Read { file: String, error: std::io::Error },
     #[error("{file}: not a valid URDF{}: {message}", in_element(.element))]
     Parse {
         file: String,
@@ -84,6 +82,18 @@ pub enum UrdfError {
         element: String,
         field: String,
         value: String,
+    },
+    /// A collision geometry the physics model cannot load: rapier3d-urdf loads meshes
+    /// only with its mesh-file feature, which gaitlab does not build, and a mesh it
+    /// skipped would leave the link without contacts (docs/limits.md).
+    #[error(
+        "{file}: link `{link}`: <collision> {index} is a <mesh> ({filename}); collision meshes are not loaded (docs/limits.md): give a <box>, <cylinder>, <capsule> or <sphere>"
+    )]
+    CollisionMesh {
+        file: String,
+        link: String,
+        index: usize,
+        filename: String,
     },
     #[error("{file}: {element}: {field} is {value}, but must be {expected}")]
     OutOfRange {

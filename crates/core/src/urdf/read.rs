@@ -26,10 +26,10 @@ pub fn robot_from_str(xml: &str, source: &str) -> Result<RobotSpec, UrdfError> {
     robot_spec(&robot, source)
 }
 
-/// Read, parse and convert a URDF file.
+/// Read (at most [`crate::limits::MAX_FILE_BYTES`]), parse and convert a URDF file.
 pub fn robot_from_file(path: &Path) -> Result<RobotSpec, UrdfError> {
     let file = path.display().to_string();
-    let xml = std::fs::read_to_string(path).map_err(|error| UrdfError::Read {
+    let xml = crate::limits::read_bounded_string(path).map_err(|error| UrdfError::Read {
         file: file.clone(),
         error,
     })?;

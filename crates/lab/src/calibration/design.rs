@@ -40,6 +40,12 @@ pub struct DesignSettings {
     pub table_moves: usize,
 }
 
+/// The fewest transitions a calibration designs, and the fewest measured without a fall
+/// it fits (docs/limits.md): three parameters (p/q, c_v, c_θ) from two channels, with
+/// enough moves over that that no single move decides them. A calibration that keeps
+/// fewer (e.g. a `min_margin` no stance meets) refuses to write its parameter file.
+pub const MIN_TRANSITIONS: usize = 8;
+
 fn is_zero(n: &usize) -> bool {
     *n == 0
 }
@@ -59,9 +65,10 @@ impl Default for DesignSettings {
 impl DesignSettings {
     /// Check ranges; the message names the field.
     pub fn validate(&self) -> Result<(), String> {
-        if self.transitions < 8 {
+        if !(MIN_TRANSITIONS..=gaitlab_core::limits::MAX_TRANSITIONS).contains(&self.transitions) {
             return Err(format!(
-                "calibration.transitions must be at least 8, got {}",
+                "calibration.transitions must be in {MIN_TRANSITIONS}..={} (docs/limits.md), got {}",
+                gaitlab_core::limits::MAX_TRANSITIONS,
                 self.transitions
             ));
         }

@@ -25,7 +25,7 @@ pub mod params_file;
 pub mod residuals;
 pub mod table;
 
-pub use design::{design, side_threshold, DesignSettings, Transition};
+pub use design::{design, side_threshold, DesignSettings, Transition, MIN_TRANSITIONS};
 pub use fit::{bootstrap, fit, Fit, Sample, Spread, Uncertainty};
 pub use measure::{measure, Measurement};
 pub use params_file::{load_params, BoatParamsError, BoatParamsFile, CalibrationRecord};
@@ -47,6 +47,14 @@ use gaitlab_plot::{self as plot, PredictionPanel};
 pub enum CalibrationError {
     #[error("invalid calibration settings: {0}")]
     Settings(String),
+    /// Too few moves to fit: nothing is written (docs/limits.md).
+    #[error("the calibration kept {fitted} transitions without a fall ({designed} designed with min_margin {min_margin} m, {fell} fell), fewer than the {MIN_TRANSITIONS} the fit needs: nothing written (a smaller min_margin keeps more stances)")]
+    TooFewTransitions {
+        designed: usize,
+        fell: usize,
+        fitted: usize,
+        min_margin: f64,
+    },
     #[error(transparent)]
     Physics(#[from] PhysicsError),
     #[error(transparent)]
@@ -73,6 +81,15 @@ pub fn run(
     let physics = model.params().clone();
     let transitions = design(&robot, settings, controller.execution);
     let measured = measure(target, &transitions, controller, on_done)?;
+    let fitted = measured.iter().filter(|m| !m.fell).count();
+    if fitted < MIN_TRANSITIONS {
+        return Err(CalibrationError::TooFewTransitions {
+            designed: transitions.len(),
+            fell: measured.len() - fitted,
+            fitted,
+            min_margin: settings.min_margin,
+        });
+    }
     let mut c = calibrate(&measured, base);
     c.uncertainty = bootstrap(&measured, base, settings.bootstrap, settings.seed);
     if settings.table_moves > 0 {

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::calibration::design::DesignSettings;
+use crate::calibration::design::{DesignSettings, MIN_TRANSITIONS};
 use crate::calibration::fit::{Fit, Uncertainty};
 use crate::calibration::residuals::{Calibration, Residuals, TransitionRow};
 use crate::calibration::table::TableFit;
@@ -85,8 +85,8 @@ impl BoatParamsFile {
             path: path.to_path_buf(),
             message,
         };
-        let file: BoatParamsFile =
-            toml::from_str(text).map_err(|e| invalid(e.to_string().trim_end().to_string()))?;
+        let file: BoatParamsFile = toml::from_str(text)
+            .map_err(|e| invalid(crate::experiment::file::short_toml_message(&e)))?;
         if let Some(s) = &file.schema {
             if s != SCHEMA {
                 return Err(invalid(format!(
@@ -95,6 +95,16 @@ impl BoatParamsFile {
             }
         }
         file.boat.validate().map_err(invalid)?;
+        // A file `gaitlab calibrate` wrote carries its evidence: parameters fitted from
+        // fewer moves than a calibration needs were not determined (docs/limits.md).
+        if file.calibration.is_some() {
+            let fitted = file.transitions.iter().filter(|t| !t.fell).count();
+            if fitted < MIN_TRANSITIONS {
+                return Err(invalid(format!(
+                    "transition: the calibration has {fitted} transitions without a fall, fewer than the {MIN_TRANSITIONS} a fit needs; its [boat] was not determined"
+                )));
+            }
+        }
         Ok(file)
     }
 

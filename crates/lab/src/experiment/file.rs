@@ -14,6 +14,7 @@ use crate::outputs::OutputError;
 use crate::vetting::{VetError, VetSettings};
 use gaitlab_boat::BoatParams;
 use gaitlab_core::execution::Controller;
+use gaitlab_core::limits;
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::task::TaskParams;
 use gaitlab_core::urdf::UrdfError;
@@ -25,8 +26,9 @@ use gaitlab_physics::{PhysicsError, PhysicsParams};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ExperimentFile {
-    /// Name, used in titles and as the default output directory `results/<name>`.
-    /// Default "experiment".
+    /// Name, used in titles and as the default output directory `results/<name>`: a
+    /// plain name (letters, digits, '-', '_', '.', '+'; not `.` or `..`), so that the
+    /// outputs stay inside `results/` (docs/limits.md). Default "experiment".
     pub name: String,
     /// One learning run per seed. Default 1..=10 (the paper's ten runs).
     pub seeds: Vec<u64>,
@@ -175,12 +177,23 @@ pub enum ExperimentError {
 }
 
 impl ExperimentFile {
-    /// Parse an experiment document; `path` names it in errors.
+    /// Parse an experiment document; `path` names it in errors. A document that sets
+    /// nothing (empty, or only comments) is refused: it would silently run the whole
+    /// paper experiment, and is more likely a wrong or truncated file; the paper's
+    /// protocol is `name = "paper"` (docs/limits.md).
     pub fn from_toml(text: &str, path: &Path) -> Result<Self, ExperimentError> {
-        let file: ExperimentFile = toml::from_str(text).map_err(|e| ExperimentError::Toml {
+        let toml_error = |e: toml::de::Error| ExperimentError::Toml {
             path: path.to_path_buf(),
-            message: e.to_string().trim_end().to_string(),
-        })?;
+            message: short_toml_message(&e),
+        };
+        let table: toml::Table = toml::from_str(text).map_err(toml_error)?;
+        if table.is_empty() {
+            return Err(ExperimentError::Invalid {
+                path: path.to_path_buf(),
+                message: "the file sets nothing; give at least `name` (an empty file is not taken for the paper's protocol: write name = \"paper\" for it)".into(),
+            });
+        }
+        let file: ExperimentFile = toml::from_str(text).map_err(toml_error)?;
         // `load` reads an arm's `boat_params` into its `boat`; a file giving both is
         // ambiguous.
         if let Some(i) = file
@@ -231,18 +244,42 @@ impl ExperimentFile {
         Ok(file)
     }
 
-    /// Check ranges; the message names the field.
+    /// Check ranges and bounds (docs/limits.md); the message names the field.
     pub fn validate(&self) -> Result<(), String> {
+        check_dir_name("name", &self.name)?;
         if self.seeds.is_empty() {
             return Err("seeds: at least one seed is needed".into());
+        }
+        if self.seeds.len() > limits::MAX_SEEDS {
+            return Err(format!(
+                "seeds: {} seeds are above the limit of {} (docs/limits.md)",
+                self.seeds.len(),
+                limits::MAX_SEEDS
+            ));
         }
         let mut sorted = self.seeds.clone();
         sorted.sort_unstable();
         if sorted.windows(2).any(|w| w[0] == w[1]) {
             return Err("seeds: each seed may appear once".into());
         }
-        if self.episodes == 0 {
-            return Err("episodes must be at least 1".into());
+        // task.max_steps within its bound before the products with it are checked.
+        self.task.validate()?;
+        let max_steps = self.task.max_steps;
+        limits::check_count("episodes", self.episodes, limits::MAX_EPISODES)?;
+        limits::check_total_steps("episodes", self.episodes, max_steps)?;
+        if self.fine_tune_episodes > 0 {
+            limits::check_count(
+                "fine_tune_episodes",
+                self.fine_tune_episodes,
+                limits::MAX_EPISODES,
+            )?;
+            limits::check_total_steps("fine_tune_episodes", self.fine_tune_episodes, max_steps)?;
+        }
+        if self.trajectory_episodes.len() > limits::MAX_EPISODES {
+            return Err(format!(
+                "trajectory_episodes: more than {} entries (docs/limits.md)",
+                limits::MAX_EPISODES
+            ));
         }
         if let Some(e) = self
             .trajectory_episodes
@@ -257,11 +294,17 @@ impl ExperimentFile {
         self.learning_params().validate()?;
         self.physics.validate()?;
         self.vet.validate()?;
+        limits::check_total_steps("vet.trials", self.vet.trials, max_steps)?;
         self.set.validate().map_err(|e| format!("set: {e}"))?;
         if let Some(sw) = &self.sweep {
             overrides::rule_of(&sw.parameter).map_err(|e| format!("sweep.parameter: {e}"))?;
             if sw.values.is_empty() {
                 return Err("sweep.values: at least one value is needed".into());
+            }
+            if sw.values.len() > MAX_SWEEP_VALUES {
+                return Err(format!(
+                    "sweep.values: more than {MAX_SWEEP_VALUES} values (docs/limits.md)"
+                ));
             }
             let mut o = Overrides::default();
             for v in &sw.values {
@@ -276,17 +319,7 @@ impl ExperimentFile {
         let mut names: Vec<&str> = Vec::new();
         for (i, arm) in self.arms.iter().enumerate() {
             let at = format!("arm[{i}]");
-            let ok_name = !arm.name.is_empty()
-                && arm
-                    .name
-                    .chars()
-                    .all(|c| c.is_ascii_alphanumeric() || "-_.+".contains(c));
-            if !ok_name {
-                return Err(format!(
-                    "{at}.name must be non-empty letters, digits, '-', '_', '.', '+' (it names a directory), got {:?}",
-                    arm.name
-                ));
-            }
+            check_dir_name(&format!("{at}.name"), &arm.name)?;
             if names.contains(&arm.name.as_str()) {
                 return Err(format!("{at}.name: {:?} is used twice", arm.name));
             }
@@ -297,8 +330,13 @@ impl ExperimentFile {
             if let Some(c) = &arm.controller {
                 c.validate().map_err(|e| format!("{at}.{e}"))?;
             }
-            if arm.episodes == Some(0) {
-                return Err(format!("{at}.episodes must be at least 1"));
+            if let Some(n) = arm.episodes {
+                limits::check_count(&format!("{at}.episodes"), n, limits::MAX_EPISODES)?;
+                limits::check_total_steps(&format!("{at}.episodes"), n, max_steps)?;
+            }
+            if let Some(n) = arm.fine_tune_episodes.filter(|&n| n > 0) {
+                limits::check_count(&format!("{at}.fine_tune_episodes"), n, limits::MAX_EPISODES)?;
+                limits::check_total_steps(&format!("{at}.fine_tune_episodes"), n, max_steps)?;
             }
             if arm.measured_table && !(arm.calibrate && self.calibration.table_moves > 0) {
                 return Err(format!(
@@ -332,16 +370,137 @@ impl ExperimentFile {
     }
 }
 
+/// Values of one sweep.
+pub const MAX_SWEEP_VALUES: usize = 10_000;
+
+/// Longest name of an experiment or an arm (each names a directory).
+pub const MAX_NAME_CHARS: usize = 100;
+
+/// A name that becomes one directory under the output root: non-empty letters, digits,
+/// '-', '_', '.', '+', not `.` or `..`, at most [`MAX_NAME_CHARS`]; so no name can point
+/// outside the root (no separator, no `..`, not absolute).
+fn check_dir_name(field: &str, name: &str) -> Result<(), String> {
+    let ok = !name.is_empty()
+        && name.chars().count() <= MAX_NAME_CHARS
+        && name != "."
+        && name != ".."
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_.+".contains(c));
+    if ok {
+        Ok(())
+    } else {
+        Err(format!(
+            "{field} must be a plain name of at most {MAX_NAME_CHARS} letters, digits, '-', '_', '.', '+' (not . or ..): it names a directory inside the output root, got {:?}",
+            limits::excerpt(name)
+        ))
+    }
+}
+
+/// toml's message, trimmed, its quoted source line cut to a short excerpt (a file of
+/// one 200 MB line must not give a 200 MB message).
+pub(crate) fn short_toml_message(e: &toml::de::Error) -> String {
+    let message = e.to_string();
+    message
+        .trim_end()
+        .lines()
+        .map(|line| {
+            if line.chars().count() > 2 * limits::MAX_EXCERPT_CHARS {
+                limits::excerpt(line)
+            } else {
+                line.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
-    fn empty_file_is_the_paper_protocol() {
-        let e = ExperimentFile::from_toml("", Path::new("x.toml")).unwrap();
+    fn a_name_alone_is_the_paper_protocol_and_an_empty_file_is_refused() {
+        let e = ExperimentFile::from_toml("name = \"paper\"\n", Path::new("x.toml")).unwrap();
         assert_eq!(e.seeds, (1..=10).collect::<Vec<_>>());
         assert_eq!(e.episodes, 90);
         assert_eq!(e.classifier, ClassifierParams::default());
+        for empty in ["", "# nothing\n\n"] {
+            let e = ExperimentFile::from_toml(empty, Path::new("x.toml"))
+                .unwrap_err()
+                .to_string();
+            assert!(e.starts_with("x.toml: the file sets nothing"), "{e}");
+        }
+    }
+
+    #[test]
+    fn names_stay_inside_the_output_root() {
+        for bad in ["../../escape", "/tmp/abs", "a/b", "..", ".", ""] {
+            let text = format!("name = {bad:?}\n");
+            let e = ExperimentFile::from_toml(&text, Path::new("e.toml"))
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.starts_with("e.toml: name must be a plain name"),
+                "{bad}: {e}"
+            );
+        }
+        let text = "name = \"x\"\n[[arm]]\nname = \"../up\"\n";
+        let e = ExperimentFile::from_toml(text, Path::new("e.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("e.toml: arm[0].name must be a plain name"),
+            "{e}"
+        );
+        assert!(
+            ExperimentFile::from_toml("name = \"paper-2.v1+x\"\n", Path::new("e.toml")).is_ok()
+        );
+    }
+
+    #[test]
+    fn sizes_are_bounded() {
+        for (text, field) in [
+            (
+                "episodes = 1000000000000\n",
+                "episodes is 1000000000000, above the limit",
+            ),
+            (
+                "episodes = 50000\n",
+                "episodes (50000) × task.max_steps (500)",
+            ),
+            (
+                "[vet]\ntrials = 100000000000\n",
+                "vet.trials is 100000000000",
+            ),
+            (
+                "[task]\nmax_steps = 1000000000\n",
+                "task.max_steps is 1000000000",
+            ),
+            (
+                "[calibration]\ntransitions = 100000000\n",
+                "calibration.transitions",
+            ),
+            (
+                "fine_tune_episodes = 1000000000000\n",
+                "fine_tune_episodes is",
+            ),
+        ] {
+            let e = ExperimentFile::from_toml(text, Path::new("e.toml"))
+                .unwrap_err()
+                .to_string();
+            assert!(e.starts_with(&format!("e.toml: {field}")), "{text}: {e}");
+        }
+    }
+
+    #[test]
+    fn a_huge_line_gives_a_short_message() {
+        let text = format!("name = \"{}", "x".repeat(1_000_000));
+        let e = ExperimentFile::from_toml(&text, Path::new("e.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.len() < 1_000, "{} bytes", e.len());
+        assert!(e.starts_with("e.toml: "), "{e}");
     }
 
     #[test]

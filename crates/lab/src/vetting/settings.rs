@@ -54,12 +54,14 @@ impl Default for VetSettings {
 }
 
 impl VetSettings {
-    /// Check ranges; the message names the field.
+    /// Check ranges (trials within `limits::MAX_TRIALS`, docs/limits.md); the message
+    /// names the field.
     pub fn validate(&self) -> Result<(), String> {
-        if self.trials == 0 {
-            return Err("vet.trials must be at least 1".into());
-        }
-        Ok(())
+        gaitlab_core::limits::check_count(
+            "vet.trials",
+            self.trials,
+            gaitlab_core::limits::MAX_TRIALS,
+        )
     }
 }
 

@@ -36,6 +36,14 @@ pub enum Generalization {
     Inverted,
 }
 
+/// Largest utility a rule may have (u0, and every rule of a rule set file): the paper's
+/// u0 is 10 and a reward 5, so a utility near 1e9 would take some 10^8 rewards; larger
+/// values can only come from an edited file (docs/limits.md).
+pub const MAX_UTILITY: f64 = 1e9;
+
+/// Deepest winner chain (chain_depth, N of eq 6); the default is 8.
+pub const MAX_CHAIN_DEPTH: usize = 1_000;
+
 /// Parameters of the classifier system, named after the paper's symbols. Defaults are
 /// the paper's §5 values.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -135,8 +143,27 @@ impl ClassifierParams {
                 Err(format!("classifier.{name} must be {rule}, got {v}"))
             }
         };
-        check(self.u0 > 0.0, "u0", "> 0", self.u0)?;
+        check(
+            self.u0 > 0.0 && self.u0 <= MAX_UTILITY,
+            "u0",
+            "in (0, 1e9]",
+            self.u0,
+        )?;
         check(self.u_min >= 0.0, "u_min", ">= 0", self.u_min)?;
+        // A new rule starts at u0 (memorized) or near it: with u_min above u0 every new
+        // rule would be removed at once, and nothing could be learned.
+        if self.u_min > self.u0 {
+            return Err(format!(
+                "classifier.u_min ({}) must not be above classifier.u0 ({})",
+                self.u_min, self.u0
+            ));
+        }
+        if !(1..=MAX_CHAIN_DEPTH).contains(&self.chain_depth) {
+            return Err(format!(
+                "classifier.chain_depth must be in 1..={MAX_CHAIN_DEPTH} (0 would leave credit to no rule), got {}",
+                self.chain_depth
+            ));
+        }
         check((0.0..1.0).contains(&self.c_f), "c_f", "in [0, 1)", self.c_f)?;
         check(
             self.gamma > 0.0 && self.gamma < 1.0,
@@ -177,5 +204,34 @@ impl ClassifierParams {
             self.indefinite_lambda,
         )?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nonsensical_values_are_refused_by_field() {
+        let bad = |edit: fn(&mut ClassifierParams)| {
+            let mut p = ClassifierParams::default();
+            edit(&mut p);
+            p.validate().unwrap_err()
+        };
+        assert!(ClassifierParams::default().validate().is_ok());
+        let e = bad(|p| p.chain_depth = 0);
+        assert!(
+            e.starts_with("classifier.chain_depth must be in 1..=1000"),
+            "{e}"
+        );
+        let e = bad(|p| p.u_min = 11.0);
+        assert_eq!(
+            e,
+            "classifier.u_min (11) must not be above classifier.u0 (10)"
+        );
+        let e = bad(|p| p.u0 = 1e308);
+        assert!(e.starts_with("classifier.u0 must be in (0, 1e9]"), "{e}");
+        let e = bad(|p| p.gamma = f64::NAN);
+        assert!(e.starts_with("classifier.gamma must be finite"), "{e}");
     }
 }

@@ -6,13 +6,17 @@ use rand::{Rng, RngCore};
 use super::columns::RuleColumns;
 use super::credit::{self, Credit};
 use super::matching::{matching_rate, sigma2_scaled};
-use super::params::ClassifierParams;
+use super::params::{ClassifierParams, MAX_UTILITY};
 use super::reproduction::{generalized_weights, generalizes, reproduces, Child};
 use super::rule::{specificity, Rule, SensorRanges, SensorVec, N_S};
 use super::selection::{log_weights_dispatch, random_command, Decision};
 use crate::sampling;
 use gaitlab_core::action::Command;
 use gaitlab_core::task::Event;
+
+/// Largest sensor value (a joint angle in degrees) a rule set file may hold in a rule's
+/// V or its sensor ranges: anything larger can only come from an edited file.
+const MAX_SENSOR: f64 = 1e9;
 
 /// The classifier system: rules, sensor ranges and the winner chain.
 #[derive(Clone, Debug)]
@@ -90,23 +94,41 @@ impl ClassifierSystem {
                     r.id
                 ));
             }
-            if !r.u.is_finite() {
-                return Err(format!("rules[{i}].u is not finite"));
+            if !(0.0..=MAX_UTILITY).contains(&r.u) {
+                return Err(format!(
+                    "rules[{i}].u must be a finite utility in [0, 1e9], got {:?}",
+                    r.u
+                ));
             }
-            if r.v.iter().any(|x| !x.is_finite()) {
-                return Err(format!("rules[{i}].v has a non-finite value"));
+            if r.v
+                .iter()
+                .any(|x| !(x.is_finite() && x.abs() <= MAX_SENSOR))
+            {
+                return Err(format!(
+                    "rules[{i}].v must hold finite sensor values within ±1e9"
+                ));
             }
             if r.w.iter().any(|w| !(0.0..=1.0).contains(w)) {
                 return Err(format!("rules[{i}].w must lie in [0, 1]"));
+            }
+            // W = 0 everywhere matches every state equally: that is the indefinite rule
+            // (rule 0); a definite rule always has some weight (eqs 12, 14).
+            if i > 0 && r.w.iter().all(|&w| w == 0.0) {
+                return Err(format!(
+                    "rules[{i}].w is all 0: only the indefinite rule (rules[0]) may have W = 0"
+                ));
             }
         }
         if ranges
             .0
             .iter()
             .flatten()
-            .any(|(lo, hi)| !(lo.is_finite() && hi.is_finite() && lo <= hi))
+            .any(|(lo, hi)| !(lo.abs() <= MAX_SENSOR && hi.abs() <= MAX_SENSOR && lo <= hi))
         {
-            return Err("sensor_ranges: each entry must be [min, max] with min <= max".into());
+            return Err(
+                "sensor_ranges: each entry must be [min, max] with min <= max, finite within ±1e9"
+                    .into(),
+            );
         }
         let mut cs = ClassifierSystem::new(params);
         cs.ids.clear();
@@ -513,5 +535,38 @@ mod tests {
             fire(&mut cs, r, &[10.0; N_S], Event::Neutral).child,
             Some(Child::Generalized)
         );
+    }
+
+    #[test]
+    fn from_parts_refuses_utilities_and_weights_no_run_makes() {
+        let mut cs = with_ranges(ClassifierParams::default());
+        let x = [5.0; N_S];
+        cs.push_row(1, x, [1.0; N_S], 10.0, Command::STANDING);
+        cs.next_id = 2;
+        let ok = |rules: Vec<Rule>| {
+            ClassifierSystem::from_parts(
+                ClassifierParams::default(),
+                rules,
+                cs.ranges().clone(),
+                cs.next_id(),
+            )
+        };
+        assert!(ok(cs.rules()).is_ok());
+        for (u, what) in [(1e308, "1e308"), (-1e308, "-1e308"), (f64::NAN, "NaN")] {
+            let mut rules = cs.rules();
+            rules[1].u = u;
+            let e = ok(rules).unwrap_err();
+            assert!(
+                e.starts_with("rules[1].u must be a finite utility in [0, 1e9]"),
+                "{what}: {e}"
+            );
+        }
+        let mut rules = cs.rules();
+        rules[1].w = [0.0; N_S];
+        let e = ok(rules).unwrap_err();
+        assert!(e.starts_with("rules[1].w is all 0"), "{e}");
+        let mut rules = cs.rules();
+        rules[1].v[3] = 1e300;
+        assert!(ok(rules).unwrap_err().starts_with("rules[1].v"));
     }
 }
