@@ -92,7 +92,7 @@ fn counts_beyond_their_bounds_are_refused_by_flag_and_field() {
             "--out",
             s(&out.join("b.toml")),
         ]),
-        &["--transitions must be in 8..=100000"],
+        &["--transitions is 100000000000, above the limit of 100000"],
     );
 }
 
@@ -474,5 +474,29 @@ fn outputs_have_the_mode_of_an_ordinary_file() {
     for name in ["rules.json", "history.csv", "learning.svg"] {
         let p = run.join(name);
         assert_eq!(mode(&p), expected, "{name}: {:o}", mode(&p));
+    }
+}
+
+#[test]
+fn a_huge_value_in_a_rule_set_gives_a_short_message() {
+    let dir = tempfile::tempdir().unwrap();
+    let rules = learned(dir.path());
+    let text = std::fs::read_to_string(&rules).unwrap();
+    let huge = "x".repeat(5_000_000);
+    for (name, edited) in [
+        ("schema.json", text.replace("gaitlab.ruleset/1", &huge)),
+        (
+            "type.json",
+            text.replacen("\"seed\": 3", &format!("\"seed\": \"{huge}\""), 1),
+        ),
+    ] {
+        let bad = write(dir.path(), name, &edited);
+        let o = gaitlab(&["trial", "--rules", s(&bad)]);
+        assert_error(&o, &[name]);
+        assert!(
+            stderr(&o).len() < 1_000,
+            "{name}: {} bytes",
+            stderr(&o).len()
+        );
     }
 }

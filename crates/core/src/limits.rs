@@ -71,6 +71,29 @@ pub fn excerpt(text: &str) -> String {
     }
 }
 
+/// A parser's message with every over-long line shortened to its start and its end
+/// (where serde and toml put "at line L column C"): parsers quote the offending value,
+/// and a 200 MB string in a file must not give a 200 MB message.
+pub fn shorten(message: &str) -> String {
+    const HEAD: usize = 100;
+    const TAIL: usize = 60;
+    message
+        .trim_end()
+        .lines()
+        .map(|line| {
+            let n = line.chars().count();
+            if n <= HEAD + TAIL + 10 {
+                line.to_string()
+            } else {
+                let head: String = line.chars().take(HEAD).collect();
+                let tail: String = line.chars().skip(n - TAIL).collect();
+                format!("{head} … ({} characters) … {tail}", n - HEAD - TAIL)
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
 /// The bytes of the file at `path`, read with a limit: an `InvalidData` error when it is
 /// longer than [`MAX_FILE_BYTES`] (reading stops at the limit, so `/dev/zero` or an
 /// endless pipe ends too, rather than filling memory first).
@@ -113,6 +136,19 @@ mod tests {
         assert!(check_total_steps("episodes", 90, 500).is_ok());
         assert!(check_total_steps("episodes", 100_000, 500).is_err());
         assert!(check_total_steps("episodes", usize::MAX, 2).is_err());
+    }
+
+    #[test]
+    fn long_messages_keep_their_start_and_end() {
+        let m = format!(
+            "invalid type: string \"{}\" at line 1 column 9",
+            "x".repeat(100_000)
+        );
+        let short = shorten(&m);
+        assert!(short.len() < 300, "{short}");
+        assert!(short.starts_with("invalid type: string \"xxx"), "{short}");
+        assert!(short.ends_with("at line 1 column 9"), "{short}");
+        assert_eq!(shorten("short\n  | x\n"), "short\n  | x");
     }
 
     #[test]

@@ -50,7 +50,7 @@ pub fn load_physics(path: Option<&Path>) -> Result<PhysicsParams, InputError> {
     let text = files::read_to_string(p)?;
     let params: PhysicsParams = toml::from_str(&text).map_err(|e| InputError::Physics {
         path: p.to_path_buf(),
-        message: e.to_string().trim_end().to_string(),
+        message: gaitlab_core::limits::shorten(&e.to_string()),
     })?;
     params.validate().map_err(|message| InputError::Physics {
         path: p.to_path_buf(),

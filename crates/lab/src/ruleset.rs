@@ -160,7 +160,7 @@ impl RuleSetFile {
             .to_json()
             .map_err(|e| RuleSetError::Encode {
                 path: path.to_path_buf(),
-                message: e.to_string(),
+                message: gaitlab_core::limits::shorten(&e.to_string()),
             })?;
         files::write_atomic(path, text.as_bytes())?;
         Ok(())
@@ -172,14 +172,14 @@ impl RuleSetFile {
         let value: serde_json::Value =
             serde_json::from_str(text).map_err(|e| RuleSetError::Parse {
                 path: path.to_path_buf(),
-                message: e.to_string(),
+                message: gaitlab_core::limits::shorten(&e.to_string()),
             })?;
         match value.get("schema").and_then(|s| s.as_str()) {
             Some(SCHEMA) => {}
             Some(other) => {
                 return Err(RuleSetError::Schema {
                     path: path.to_path_buf(),
-                    found: other.to_string(),
+                    found: gaitlab_core::limits::excerpt(other),
                 })
             }
             None => {
@@ -191,7 +191,7 @@ impl RuleSetFile {
         }
         let file: RuleSetFile = serde_json::from_str(text).map_err(|e| RuleSetError::Parse {
             path: path.to_path_buf(),
-            message: e.to_string(),
+            message: gaitlab_core::limits::shorten(&e.to_string()),
         })?;
         if let Some(h) = &file.urdf_sha256 {
             if h.len() != 64 || !h.bytes().all(|b| b.is_ascii_hexdigit()) {

@@ -19,7 +19,7 @@ pub(crate) fn parse_checked(
     gaitlab_core::urdf::robot_from_str(urdf_xml, source_label)?;
     urdf_rs::read_from_string(urdf_xml).map_err(|e| PhysicsError::Loader {
         file: source_label.to_string(),
-        message: e.to_string(),
+        message: gaitlab_core::limits::shorten(&e.to_string()),
     })
 }
 /// Merge every link attached to its parent by a fixed joint and with no children of its

@@ -358,7 +358,7 @@ impl HardwareMap {
     pub fn from_toml(text: &str, path: &Path, robot: &RobotSpec) -> Result<Self, HardwareError> {
         let map: HardwareMap = toml::from_str(text).map_err(|e| HardwareError::Toml {
             path: path.to_path_buf(),
-            message: e.to_string().trim_end().to_string(),
+            message: gaitlab_core::limits::shorten(&e.to_string()),
         })?;
         map.validate(path, robot)?;
         Ok(map)

@@ -17,10 +17,7 @@ pub fn robot_from_str(xml: &str, source: &str) -> Result<RobotSpec, UrdfError> {
         UrdfError::Parse {
             file: source.to_string(),
             element: failing_element(xml),
-            message: message
-                .strip_prefix("custom: ")
-                .unwrap_or(&message)
-                .to_string(),
+            message: crate::limits::shorten(message.strip_prefix("custom: ").unwrap_or(&message)),
         }
     })?;
     robot_spec(&robot, source)

@@ -65,13 +65,14 @@ impl Default for DesignSettings {
 impl DesignSettings {
     /// Check ranges; the message names the field.
     pub fn validate(&self) -> Result<(), String> {
-        if !(MIN_TRANSITIONS..=gaitlab_core::limits::MAX_TRANSITIONS).contains(&self.transitions) {
+        if self.transitions < MIN_TRANSITIONS {
             return Err(format!(
-                "calibration.transitions must be in {MIN_TRANSITIONS}..={} (docs/limits.md), got {}",
-                gaitlab_core::limits::MAX_TRANSITIONS,
+                "calibration.transitions must be at least {MIN_TRANSITIONS}, got {}",
                 self.transitions
             ));
         }
+        let max = gaitlab_core::limits::MAX_TRANSITIONS;
+        gaitlab_core::limits::check_count("calibration.transitions", self.transitions, max)?;
         if self.bootstrap > 100_000 {
             return Err(format!(
                 "calibration.bootstrap must be at most 100000, got {}",

@@ -86,11 +86,12 @@ impl BoatParamsFile {
             message,
         };
         let file: BoatParamsFile = toml::from_str(text)
-            .map_err(|e| invalid(crate::experiment::file::short_toml_message(&e)))?;
+            .map_err(|e| invalid(gaitlab_core::limits::shorten(&e.to_string())))?;
         if let Some(s) = &file.schema {
             if s != SCHEMA {
                 return Err(invalid(format!(
-                    "schema: expected \"{SCHEMA}\", found \"{s}\""
+                    "schema: expected \"{SCHEMA}\", found \"{}\"",
+                    gaitlab_core::limits::excerpt(s)
                 )));
             }
         }

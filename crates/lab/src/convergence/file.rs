@@ -140,8 +140,8 @@ impl StudyFile {
             path: path.to_path_buf(),
             message,
         };
-        let file: StudyFile =
-            toml::from_str(text).map_err(|e| invalid(e.to_string().trim_end().to_string()))?;
+        let file: StudyFile = toml::from_str(text)
+            .map_err(|e| invalid(gaitlab_core::limits::shorten(&e.to_string())))?;
         file.validate().map_err(invalid)?;
         Ok(file)
     }

@@ -1,5 +1,7 @@
 //! The experiment file (TOML in `experiments/`): every field optional, the defaults
-//! the paper's protocol; arms, sweeps and families as tables.
+//! the paper's protocol, but a file must set at least one (an empty file is refused);
+//! arms, sweeps and families as tables. Names stay plain directory names and every
+//! count within its bound (docs/limits.md).
 
 use std::path::{Path, PathBuf};
 
@@ -22,7 +24,8 @@ use gaitlab_lcs::classifier::ClassifierParams;
 use gaitlab_physics::overrides::{self, OverrideError, Overrides};
 use gaitlab_physics::{PhysicsError, PhysicsParams};
 
-/// An experiment file. Every field is optional; the defaults are the paper's protocol.
+/// An experiment file. Every field is optional; the defaults are the paper's protocol
+/// (`name = "paper"` alone is the paper's experiment).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ExperimentFile {
@@ -184,7 +187,7 @@ impl ExperimentFile {
     pub fn from_toml(text: &str, path: &Path) -> Result<Self, ExperimentError> {
         let toml_error = |e: toml::de::Error| ExperimentError::Toml {
             path: path.to_path_buf(),
-            message: short_toml_message(&e),
+            message: limits::shorten(&e.to_string()),
         };
         let table: toml::Table = toml::from_str(text).map_err(toml_error)?;
         if table.is_empty() {
@@ -395,24 +398,6 @@ fn check_dir_name(field: &str, name: &str) -> Result<(), String> {
             limits::excerpt(name)
         ))
     }
-}
-
-/// toml's message, trimmed, its quoted source line cut to a short excerpt (a file of
-/// one 200 MB line must not give a 200 MB message).
-pub(crate) fn short_toml_message(e: &toml::de::Error) -> String {
-    let message = e.to_string();
-    message
-        .trim_end()
-        .lines()
-        .map(|line| {
-            if line.chars().count() > 2 * limits::MAX_EXCERPT_CHARS {
-                limits::excerpt(line)
-            } else {
-                line.to_string()
-            }
-        })
-        .collect::<Vec<_>>()
-        .join("\n")
 }
 
 #[cfg(test)]
