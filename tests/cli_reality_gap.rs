@@ -126,7 +126,7 @@ fn bad_calibration_input_is_named_and_writes_nothing() {
     };
     assert_error(&learn(&bad), &["bad.toml", "c_v"]);
     let noisy = write(dir.path(), "noisy.toml", "[boat.noise]\ndv_sd_cm = -1\n");
-    let exp = write(dir.path(), "e.toml", "");
+    let exp = write(dir.path(), "e.toml", "name = \"e\"\n");
     let o = gaitlab(&[
         "experiment",
         s(&exp),
