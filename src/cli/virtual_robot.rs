@@ -1,6 +1,6 @@
 //! `gaitlab virtual-robot`: the servos of a hardware map answering on a pseudo-terminal,
-//! moved by a body model, until Ctrl-C or SIGTERM; for testing `deploy` without
-//! hardware.
+//! moved by a body model (on a thread of its own, so that replies never wait for the
+//! simulation), until SIGINT or SIGTERM; for testing `deploy` without hardware.
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -21,7 +21,9 @@ use gaitlab_servo::virtual_servos::VirtualServos;
 
 /// Answer as the 16 Dynamixel servos of a hardware map on a pseudo-terminal, their
 /// motion from a body model: prints the device path as the first line of stdout,
-/// then serves until interrupted (Ctrl-C or SIGTERM). For testing `deploy` without
+/// then serves until interrupted (SIGINT or SIGTERM). The body simulates each move on
+/// its own thread; reads are answered from the last state meanwhile, as moving servos
+/// report where they are. For testing `deploy` without
 /// hardware; the fault flags exercise its safety paths.
 #[derive(Args, Debug)]
 pub struct VirtualRobotArgs {
@@ -111,7 +113,7 @@ pub fn run(a: VirtualRobotArgs) -> Result<()> {
 
 /// Serve until stopped, then write `--log` (also when serving failed: what the body did
 /// up to the failure is what one wants to see then); the stats and whether torque is on.
-fn serve_and_log<B: Body>(
+fn serve_and_log<B: Body + Send>(
     pty: &mut Pty,
     mut servos: VirtualServos<B>,
     faults: &Faults,

@@ -1,6 +1,7 @@
-//! A [`Body`] wrapper that stops the episode loop once a flag is set (Ctrl-C or SIGTERM
-//! in `gaitlab deploy`): the loop returns the error, the caller drops the body, and a
-//! servo robot's `Drop` switches its torque off.
+//! A [`Body`] wrapper that stops the episode loop once a flag is set (SIGINT or SIGTERM
+//! in `gaitlab deploy`): the loop returns the error, and the caller switches the torque
+//! off (and confirms it, on the servo bus). The flag does not say which signal set it,
+//! so neither does the message.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -10,8 +11,8 @@ use rand::RngCore;
 use crate::action::Command;
 use crate::body::{Body, Observation, Pose};
 
-/// A body that stops with an error once `stop` is set (Ctrl-C): the episode loop ends,
-/// the robot is dropped, its torque goes off.
+/// A body that stops with an error once `stop` is set (a stop signal): the episode loop
+/// ends before the next command is sent.
 pub struct Interruptible<B> {
     pub body: B,
     pub stop: Arc<AtomicBool>,
@@ -20,7 +21,7 @@ pub struct Interruptible<B> {
 /// The error of an interrupted body.
 #[derive(Debug, thiserror::Error)]
 pub enum Interrupted<E: std::error::Error + 'static> {
-    #[error("interrupted (Ctrl-C): torque switched off")]
+    #[error("interrupted by a stop signal (SIGINT or SIGTERM)")]
     Stop,
     #[error(transparent)]
     Body(E),

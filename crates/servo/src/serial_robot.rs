@@ -26,7 +26,8 @@ use rand::RngCore;
 use crate::hardware::{HardwareMap, JointMap, TargetError};
 use crate::link::Link;
 use dynamixel_p2::{
-    x_series, Decoder, Instruction, InstructionPacket, Packet, StatusPacket, BROADCAST_ID,
+    x_series, DecodeError, Decoder, Instruction, InstructionPacket, Packet, StatusPacket,
+    BROADCAST_ID,
 };
 use gaitlab_core::action::{Command, N_JOINTS, N_LEGS};
 use gaitlab_core::body::{Body, Observation, Pose};
@@ -124,6 +125,9 @@ pub struct SerialRobot<L: Link> {
     /// Anything sent yet: a robot that sent nothing switched no torque on, and its drop
     /// sends nothing either (a refused controller leaves the bus untouched).
     sent_any: bool,
+    /// Every servo read back torque off ([`SerialRobot::switch_off_and_confirm`]) and
+    /// nothing switched it on since: the drop need not send the torque-off again.
+    off_confirmed: bool,
 }
 
 impl<L: Link> SerialRobot<L> {
@@ -148,6 +152,7 @@ impl<L: Link> SerialRobot<L> {
             controller: Controller::default(),
             at: None,
             sent_any: false,
+            off_confirmed: false,
         }
     }
 
@@ -199,6 +204,9 @@ impl<L: Link> SerialRobot<L> {
     /// Switch torque on or off on all 16 servos (one Sync Write).
     pub fn set_torque(&mut self, on: bool) -> Result<(), SerialError> {
         let data = self.joints.iter().map(|j| (j.id, vec![on as u8])).collect();
+        if on {
+            self.off_confirmed = false;
+        }
         self.send(Instruction::SyncWrite {
             address: x_series::TORQUE_ENABLE,
             length: x_series::TORQUE_ENABLE_LEN,
@@ -206,6 +214,58 @@ impl<L: Link> SerialRobot<L> {
         })?;
         self.torque = on;
         Ok(())
+    }
+
+    /// Switch torque off on every servo, then read Torque Enable back from each (one Sync
+    /// Read of address 64, repeated for the servos still unconfirmed, and the torque-off
+    /// written again if one still reads on, up to the map's retries): the IDs whose
+    /// torque off could not be confirmed (no reply, or still on), in sensor order. Empty:
+    /// every servo said its torque is off.
+    pub fn switch_off_and_confirm(&mut self) -> Vec<u8> {
+        let ids: Vec<u8> = self.joints.iter().map(|j| j.id).collect();
+        let mut confirmed = vec![false; ids.len()];
+        let mut write_off = true;
+        for _ in 0..=self.retries {
+            if write_off {
+                // A failed write is seen in the read-back.
+                let _ = self.set_torque(false);
+                write_off = false;
+            }
+            let ask: Vec<u8> = ids
+                .iter()
+                .zip(&confirmed)
+                .filter(|(_, c)| !**c)
+                .map(|(id, _)| *id)
+                .collect();
+            if ask.is_empty() {
+                break;
+            }
+            self.decoder.clear();
+            let read = Instruction::SyncRead {
+                address: x_series::TORQUE_ENABLE,
+                length: x_series::TORQUE_ENABLE_LEN,
+                ids: ask.clone(),
+            };
+            if self.send(read).is_err() {
+                break;
+            }
+            let got = self.gather(&ask, x_series::TORQUE_ENABLE_LEN);
+            for (k, reply) in got.replies.iter().enumerate() {
+                match reply {
+                    Some(p) if p[0] == 0 => confirmed[k] = true,
+                    Some(_) => write_off = true,
+                    None => {}
+                }
+            }
+        }
+        let unconfirmed: Vec<u8> = ids
+            .iter()
+            .zip(&confirmed)
+            .filter(|(_, c)| !**c)
+            .map(|(id, _)| *id)
+            .collect();
+        self.off_confirmed = unconfirmed.is_empty();
+        unconfirmed
     }
 
     /// Torque off, reporting nothing: for exit paths that already carry an error.
@@ -226,7 +286,9 @@ impl<L: Link> SerialRobot<L> {
     }
 
     /// One Sync Read of `length` bytes at `address` from every servo, retried as the map
-    /// says; the replies' parameters in sensor order.
+    /// says; the replies' parameters in sensor order. On failure the servo named is the
+    /// one whose own reply was bad (a corrupted packet carrying its ID, a status error), or
+    /// else the first that did not answer.
     fn sync_read(&mut self, address: u16, length: u16) -> Result<Vec<Vec<u8>>, SerialError> {
         let ids: Vec<u8> = self.joints.iter().map(|j| j.id).collect();
         let mut last = (0usize, String::new());
@@ -240,9 +302,10 @@ impl<L: Link> SerialRobot<L> {
                 length,
                 ids: ids.clone(),
             })?;
-            match self.collect(length) {
-                Ok(params) => return Ok(params),
-                Err(missing) => last = missing,
+            let got = self.gather(&ids, length);
+            match got.failure() {
+                None => return Ok(got.replies.into_iter().flatten().collect()),
+                Some(missing) => last = missing,
             }
         }
         let (k, what) = last;
@@ -254,24 +317,27 @@ impl<L: Link> SerialRobot<L> {
         })
     }
 
-    /// Read the replies of one Sync Read; on failure the index of the first servo
-    /// without a good reply and what went wrong.
-    fn collect(&mut self, length: u16) -> Result<Vec<Vec<u8>>, (usize, String)> {
-        let mut replies: Vec<Option<Vec<u8>>> = vec![None; self.joints.len()];
-        let mut problem: Option<String> = None;
+    /// Read the replies of one Sync Read of `length` bytes from the servos `ids` (in
+    /// sensor order), until all answered or the bus was silent for a read timeout.
+    fn gather(&mut self, ids: &[u8], length: u16) -> Gathered {
+        let mut got = Gathered {
+            replies: vec![None; ids.len()],
+            problems: vec![None; ids.len()],
+            other: None,
+        };
         let mut buf = [0u8; 512];
-        let deadline = Instant::now() + self.read_timeout * self.joints.len() as u32;
-        while replies.iter().any(Option::is_none) {
+        let deadline = Instant::now() + self.read_timeout * ids.len() as u32;
+        while got.replies.iter().any(Option::is_none) {
             while let Some(next) = self.decoder.next_packet() {
                 match next {
                     Ok(Packet::Status(StatusPacket { id, error, params })) => {
-                        if let Some(k) = self.joints.iter().position(|j| j.id == id) {
+                        if let Some(k) = ids.iter().position(|&i| i == id) {
                             if error.code() != dynamixel_p2::ErrorCode::None {
-                                problem = Some(format!("status error {error}"));
+                                got.problems[k] = Some(format!("status error {error}"));
                             } else if params.len() == usize::from(length) {
-                                replies[k] = Some(params);
+                                got.replies[k] = Some(params);
                             } else {
-                                problem = Some(format!(
+                                got.problems[k] = Some(format!(
                                     "{} bytes in the reply, {length} asked",
                                     params.len()
                                 ));
@@ -279,10 +345,18 @@ impl<L: Link> SerialRobot<L> {
                         }
                     }
                     Ok(Packet::Instruction(_)) => {} // our own echo on a half-duplex bus
-                    Err(e) => problem = Some(format!("corrupted reply ({e})")),
+                    Err(e) => {
+                        let what = format!("corrupted reply ({e})");
+                        // The packet's own ID, as received: the servo it came from, if
+                        // the ID itself survived.
+                        match packet_id(&e).and_then(|id| ids.iter().position(|&i| i == id)) {
+                            Some(k) => got.problems[k] = Some(what),
+                            None => got.other = Some(what),
+                        }
+                    }
                 }
             }
-            if replies.iter().all(Option::is_some) {
+            if got.replies.iter().all(Option::is_some) {
                 break;
             }
             let now = Instant::now();
@@ -297,18 +371,12 @@ impl<L: Link> SerialRobot<L> {
                 Ok(0) => break,
                 Ok(n) => self.decoder.push(&buf[..n]),
                 Err(e) => {
-                    problem = Some(format!("read failed ({e})"));
+                    got.other = Some(format!("read failed ({e})"));
                     break;
                 }
             }
         }
-        match replies.iter().position(Option::is_none) {
-            None => Ok(replies.into_iter().flatten().collect()),
-            Some(k) => Err((
-                k,
-                problem.unwrap_or_else(|| "no reply within the read timeout".into()),
-            )),
-        }
+        got
     }
 
     fn positions_deg(&self, params: &[Vec<u8>], offset: usize) -> [f64; N_JOINTS] {
@@ -465,9 +533,54 @@ impl<L: Link> Body for SerialRobot<L> {
 impl<L: Link> Drop for SerialRobot<L> {
     fn drop(&mut self) {
         // Whatever the exit path: no servo is left holding torque (one that never heard
-        // from this robot was not switched on by it).
-        if self.sent_any {
+        // from this robot was not switched on by it, and one that read back torque off
+        // needs no second word).
+        if self.sent_any && !self.off_confirmed {
             self.stop();
         }
+    }
+}
+
+/// The replies of one Sync Read, in the order of the IDs asked.
+struct Gathered {
+    replies: Vec<Option<Vec<u8>>>,
+    /// What was wrong with a servo's own reply.
+    problems: Vec<Option<String>>,
+    /// What went wrong that names no servo asked (a packet whose ID was corrupted, a
+    /// failed read).
+    other: Option<String>,
+}
+
+impl Gathered {
+    /// `None` when every servo answered; else the servo to blame (the first missing one
+    /// with a bad reply of its own, or else the first missing one) and what went wrong.
+    fn failure(&self) -> Option<(usize, String)> {
+        let missing = |k: &usize| self.replies[*k].is_none();
+        let n = self.replies.len();
+        let k = (0..n)
+            .filter(missing)
+            .find(|&k| self.problems[k].is_some())
+            .or_else(|| (0..n).find(missing))?;
+        let what = self.problems[k]
+            .clone()
+            .or_else(|| self.other.clone())
+            .unwrap_or_else(|| "no reply within the read timeout".into());
+        Some((k, what))
+    }
+}
+
+/// The ID field of a packet that failed to decode, as received (`None` when the bytes
+/// were no packet at all).
+fn packet_id(e: &DecodeError) -> Option<u8> {
+    match e {
+        DecodeError::BadHeader | DecodeError::SizeMismatch { .. } => None,
+        DecodeError::ReservedId { id }
+        | DecodeError::BadLength { id, .. }
+        | DecodeError::BadCrc { id, .. }
+        | DecodeError::Truncated { id, .. }
+        | DecodeError::BadStuffing { id, .. }
+        | DecodeError::UnknownInstruction { id, .. }
+        | DecodeError::BadParams { id, .. }
+        | DecodeError::WrongKind { id, .. } => Some(*id),
     }
 }

@@ -4,16 +4,19 @@
 //! the controller's safety paths can be tested. Also the controller's side of a real
 //! serial port ([`SerialLink`]).
 
+use std::collections::VecDeque;
 use std::io::{Read, Write};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Duration;
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serialport::{SerialPort, TTYPort};
 
-use crate::virtual_servos::VirtualServos;
+use crate::virtual_servos::{Bus, VirtualServos};
 use dynamixel_p2::{Decoder, Packet};
+use gaitlab_core::action::{Command, N_JOINTS};
 use gaitlab_core::body::Body;
 
 /// Faults the virtual robot injects. Default: none.
@@ -95,21 +98,114 @@ impl Pty {
     }
 }
 
+/// How long a read of present values waits for a move the body is still simulating
+/// before it is answered from the last state: well inside the controller's read timeout
+/// (20 ms in the shipped map) even on a loaded machine, and long enough that the boat,
+/// which moves in microseconds, answers with the new state as the servos would.
+pub const MOVE_WAIT: Duration = Duration::from_millis(5);
+
 /// Serve the servos on `port` until `stop` is set: decode instruction packets, answer,
-/// inject `faults` with randomness from `seed`.
-pub fn serve<B: Body, P: Read + Write + ?Sized>(
+/// inject `faults` with randomness from `seed`. The body moves on a thread of its own:
+/// a read of present values that starts a move, or comes while one is under way, waits
+/// at most [`MOVE_WAIT`] for it and is otherwise answered from the last state (the servos
+/// are still on their way), so that a slow simulation never makes a reply miss the
+/// controller's read timeout. Moves run in the order they were asked for.
+pub fn serve<B: Body + Send, P: Read + Write + ?Sized>(
     port: &mut P,
     servos: &mut VirtualServos<B>,
     faults: &Faults,
     seed: u64,
     stop: &AtomicBool,
 ) -> Result<ServeStats, VirtualRobotError> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     servos.inject_over_current(faults.over_current);
+    let (bus, mover) = servos.split();
+    std::thread::scope(|scope| {
+        let (jobs, todo) = mpsc::channel::<Command>();
+        let (done, results) = mpsc::channel::<Result<[f64; N_JOINTS], String>>();
+        scope.spawn(move || {
+            for command in todo {
+                let r = mover.execute(&command).map_err(|e| e.to_string());
+                if done.send(r).is_err() {
+                    break;
+                }
+            }
+        });
+        let mut moving = Moving {
+            jobs: Some(jobs),
+            results,
+            in_flight: VecDeque::new(),
+        };
+        let served = serve_bus(port, bus, &mut moving, faults, seed, stop);
+        // Let the body finish what it was asked to do, so that its log is complete.
+        moving.jobs = None;
+        let finished = moving.settle(bus, None);
+        let stats = served?;
+        finished?;
+        Ok(stats)
+    })
+}
+
+/// The moves handed to the body's thread and not yet applied to the tables.
+struct Moving {
+    jobs: Option<mpsc::Sender<Command>>,
+    results: mpsc::Receiver<Result<[f64; N_JOINTS], String>>,
+    in_flight: VecDeque<Command>,
+}
+
+impl Moving {
+    /// Hand `command` to the body.
+    fn start(&mut self, command: Command) -> Result<(), VirtualRobotError> {
+        let jobs = self.jobs.as_ref().expect("jobs open while serving");
+        jobs.send(command)
+            .map_err(|_| VirtualRobotError::Body("the body's thread stopped".into()))?;
+        self.in_flight.push_back(command);
+        Ok(())
+    }
+
+    /// Apply the moves the body finished to `bus`, waiting until `deadline` for the
+    /// rest (`None`: until all are done).
+    fn settle(
+        &mut self,
+        bus: &mut Bus,
+        deadline: Option<Instant>,
+    ) -> Result<(), VirtualRobotError> {
+        while let Some(&command) = self.in_flight.front() {
+            let r = match deadline {
+                None => self.results.recv().map_err(|_| ()),
+                Some(d) => {
+                    let left = d.saturating_duration_since(Instant::now());
+                    match self.results.recv_timeout(left) {
+                        Ok(r) => Ok(r),
+                        Err(mpsc::RecvTimeoutError::Timeout) => return Ok(()),
+                        Err(mpsc::RecvTimeoutError::Disconnected) => Err(()),
+                    }
+                }
+            };
+            let q = r
+                .map_err(|()| VirtualRobotError::Body("the body's thread stopped".into()))?
+                .map_err(VirtualRobotError::Body)?;
+            self.in_flight.pop_front();
+            bus.moved(command, &q);
+        }
+        Ok(())
+    }
+}
+
+fn serve_bus<P: Read + Write + ?Sized>(
+    port: &mut P,
+    bus: &mut Bus,
+    moving: &mut Moving,
+    faults: &Faults,
+    seed: u64,
+    stop: &AtomicBool,
+) -> Result<ServeStats, VirtualRobotError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut decoder = Decoder::new();
     let mut stats = ServeStats::default();
     let mut buf = [0u8; 1024];
     while !stop.load(Ordering::Relaxed) {
+        // Moves finished meanwhile show in the next answer.
+        moving.settle(bus, Some(Instant::now()))?;
         match port.read(&mut buf) {
             Ok(0) => continue,
             Ok(n) => decoder.push(&buf[..n]),
@@ -130,9 +226,15 @@ pub fn serve<B: Body, P: Read + Write + ?Sized>(
             if faults.stop_after.is_some_and(|n| stats.instructions > n) {
                 continue;
             }
-            let replies = servos
-                .handle(&p)
-                .map_err(|e| VirtualRobotError::Body(e.to_string()))?;
+            if let Some(command) = bus.move_needed(&p, moving.in_flight.back().copied()) {
+                moving.start(command)?;
+            }
+            if Bus::reads_present(&p) && !moving.in_flight.is_empty() {
+                moving.settle(bus, Some(Instant::now() + MOVE_WAIT))?;
+            } else {
+                moving.settle(bus, Some(Instant::now()))?;
+            }
+            let replies = bus.answer(&p);
             for r in replies {
                 if rng.random_bool(faults.drop) {
                     stats.dropped += 1;

@@ -8,6 +8,13 @@
 //! (position, velocity, current) is next read, so that sixteen single Writes and one Sync
 //! Write give the same motion. Goal positions are mapped to the nearest Table 1 command:
 //! the bodies know nothing else.
+//!
+//! [`VirtualServos::handle`] moves the body before it answers the read (in-memory links,
+//! deterministic). The virtual robot on a pty instead splits the servos
+//! ([`VirtualServos::split`]) into their control tables ([`Bus`]) and the body
+//! ([`Mover`]), so that the body simulates on its own thread while the tables answer
+//! reads from the last state, as real servos report where they are while they move
+//! (docs/hardware.md, "The virtual robot's timing").
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -79,10 +86,15 @@ impl Servo {
 
 /// The servos of a hardware map, driven by `body`.
 pub struct VirtualServos<B: Body> {
+    bus: Bus,
+    mover: Mover<B>,
+}
+
+/// The control tables of the servos, without the body: answers every packet from the
+/// present state it holds, and says when goals changed so that the body must move.
+pub struct Bus {
     /// Sensor order (the hardware map's joints in `RobotSpec::joint_names` order).
     servos: Vec<Servo>,
-    body: B,
-    rng: ChaCha8Rng,
     /// Goal positions changed since the body last moved.
     pending: bool,
     /// Commands the body has executed, in order (what a test or `virtual-robot --log`
@@ -90,6 +102,19 @@ pub struct VirtualServos<B: Body> {
     executed: Vec<Command>,
     /// Joint (sensor index) whose Present Current reads over its limit (fault injection).
     over_current: Option<usize>,
+}
+
+/// The body behind the servos with the random stream its moves draw from.
+pub struct Mover<B: Body> {
+    body: B,
+    rng: ChaCha8Rng,
+}
+
+impl<B: Body> Mover<B> {
+    /// Execute one command of the body: the joint angles it ends in.
+    pub fn execute(&mut self, command: &Command) -> Result<[f64; N_JOINTS], B::Error> {
+        Ok(self.body.execute(command, &mut self.rng)?.joints_deg)
+    }
 }
 
 /// Nearest Table 1 command to joint angles in sensor order (β, α per leg), degrees: per
@@ -132,44 +157,87 @@ impl<B: Body> VirtualServos<B> {
                 table: [0; TABLE_LEN],
             })
             .collect();
-        let mut v = VirtualServos {
+        let mut bus = Bus {
             servos,
-            body,
-            rng: ChaCha8Rng::seed_from_u64(seed),
             pending: false,
             executed: Vec::new(),
             over_current: None,
         };
-        v.set_present(&obs.joints_deg);
-        for s in &mut v.servos {
+        bus.set_present(&obs.joints_deg);
+        for s in &mut bus.servos {
             let present = s.u32_at(x_series::PRESENT_POSITION);
             s.set_bytes(x_series::GOAL_POSITION, &present.to_le_bytes());
         }
-        Ok(v)
+        Ok(VirtualServos {
+            bus,
+            mover: Mover {
+                body,
+                rng: ChaCha8Rng::seed_from_u64(seed),
+            },
+        })
+    }
+
+    /// The control tables and the body apart, for a body that moves on another thread
+    /// while the tables answer.
+    pub fn split(&mut self) -> (&mut Bus, &mut Mover<B>) {
+        (&mut self.bus, &mut self.mover)
     }
 
     /// Report a Present Current above its joint's limit on the servo of sensor index
     /// `joint` (the robot's over-current sensors, for tests).
     pub fn inject_over_current(&mut self, joint: Option<usize>) {
-        self.over_current = joint;
-        let present = self.present_angles();
-        self.set_present(&present);
+        self.bus.inject_over_current(joint);
     }
 
     /// Commands the body has executed since creation.
     pub fn moves(&self) -> u64 {
-        self.executed.len() as u64
+        self.bus.executed.len() as u64
     }
 
     /// The commands the body has executed since creation, in order (the reset that
     /// placed it in `11111111` not included).
     pub fn executed(&self) -> &[Command] {
-        &self.executed
+        &self.bus.executed
     }
 
     /// The body (for its state in tests and logs).
     pub fn body(&self) -> &B {
-        &self.body
+        &self.mover.body
+    }
+
+    /// Whether any servo has torque on.
+    pub fn any_torque_on(&self) -> bool {
+        self.bus.any_torque_on()
+    }
+
+    /// Goal positions, ticks, sensor order.
+    pub fn goal_ticks(&self) -> Vec<u32> {
+        self.bus
+            .servos
+            .iter()
+            .map(|s| s.u32_at(x_series::GOAL_POSITION))
+            .collect()
+    }
+
+    /// Answer one instruction packet: the status packets to send, in order (none for a
+    /// Sync Write or a packet addressed to no servo of the bus). A read of present values
+    /// after new goals first moves the body there.
+    pub fn handle(&mut self, p: &InstructionPacket) -> Result<Vec<StatusPacket>, B::Error> {
+        if let Some(command) = self.bus.move_needed(p, None) {
+            let q = self.mover.execute(&command)?;
+            self.bus.moved(command, &q);
+        }
+        Ok(self.bus.answer(p))
+    }
+}
+
+impl Bus {
+    /// Report a Present Current above its joint's limit on the servo of sensor index
+    /// `joint`.
+    pub fn inject_over_current(&mut self, joint: Option<usize>) {
+        self.over_current = joint;
+        let present = self.present_angles();
+        self.set_present(&present);
     }
 
     /// Whether any servo has torque on.
@@ -177,17 +245,65 @@ impl<B: Body> VirtualServos<B> {
         self.servos.iter().any(Servo::torque_on)
     }
 
-    /// Goal positions, ticks, sensor order.
-    pub fn goal_ticks(&self) -> Vec<u32> {
-        self.servos
-            .iter()
-            .map(|s| s.u32_at(x_series::GOAL_POSITION))
-            .collect()
+    /// The commands the body has executed, in order.
+    pub fn executed(&self) -> &[Command] {
+        &self.executed
     }
 
-    /// Answer one instruction packet: the status packets to send, in order (none for a
-    /// Sync Write or a packet addressed to no servo of the bus).
-    pub fn handle(&mut self, p: &InstructionPacket) -> Result<Vec<StatusPacket>, B::Error> {
+    /// Whether `p` reads a present value (position, velocity, current): what a move of
+    /// the body changes.
+    pub fn reads_present(p: &InstructionPacket) -> bool {
+        let present = x_series::PRESENT_CURRENT;
+        let end = x_series::PRESENT_POSITION + x_series::PRESENT_POSITION_LEN;
+        match &p.instruction {
+            Instruction::Read { address, length }
+            | Instruction::SyncRead {
+                address, length, ..
+            } => ranges_overlap(*address, *length, present, end - present),
+            _ => false,
+        }
+    }
+
+    /// Before answering `p`: the command the body must execute first, if `p` reads a
+    /// present value and goals changed since the body last moved (then the change is
+    /// taken). `headed`: the command a body still moving is executing (the last one
+    /// handed to it and not yet [`Bus::moved`]); new goals that map to it are no new move.
+    /// A servo without torque does not move; the body executes what the torque-on servos
+    /// aim for, the others hold where they are.
+    pub fn move_needed(
+        &mut self,
+        p: &InstructionPacket,
+        headed: Option<Command>,
+    ) -> Option<Command> {
+        if !self.pending || !Self::reads_present(p) {
+            return None;
+        }
+        self.pending = false;
+        let now = self.present_angles();
+        let mut goal = now;
+        for (k, s) in self.servos.iter().enumerate() {
+            if s.torque_on() {
+                goal[k] = s.joint.from_ticks(s.u32_at(x_series::GOAL_POSITION));
+            }
+        }
+        let command = nearest_command(&goal);
+        match headed {
+            Some(h) => (h != command).then_some(command),
+            None => (goal != now).then_some(command),
+        }
+    }
+
+    /// The body executed `command` and ended at `angles_deg` (sensor order): the present
+    /// values now say so.
+    pub fn moved(&mut self, command: Command, angles_deg: &[f64; N_JOINTS]) {
+        self.executed.push(command);
+        self.set_present(angles_deg);
+    }
+
+    /// Answer one instruction packet from the tables as they are: the status packets to
+    /// send, in order (none for a Sync Write or a packet addressed to no servo of the
+    /// bus).
+    pub fn answer(&mut self, p: &InstructionPacket) -> Vec<StatusPacket> {
         let mut out = Vec::new();
         match &p.instruction {
             Instruction::Ping => {
@@ -199,7 +315,6 @@ impl<B: Body> VirtualServos<B> {
             }
             Instruction::Read { address, length } => {
                 if let Some(i) = self.index_of(p.id) {
-                    self.settle_if_read(*address, *length)?;
                     out.push(self.read_status(i, *address, *length));
                 }
             }
@@ -219,7 +334,6 @@ impl<B: Body> VirtualServos<B> {
                 length,
                 ids,
             } => {
-                self.settle_if_read(*address, *length)?;
                 for id in ids {
                     if let Some(i) = self.index_of(*id) {
                         out.push(self.read_status(i, *address, *length));
@@ -240,7 +354,7 @@ impl<B: Body> VirtualServos<B> {
                 }
             }
         }
-        Ok(out)
+        out
     }
 
     fn index_of(&self, id: u8) -> Option<usize> {
@@ -271,31 +385,6 @@ impl<B: Body> VirtualServos<B> {
             self.pending = true;
         }
         ok
-    }
-
-    /// Before a read of present values: if goals changed, move the body there.
-    fn settle_if_read(&mut self, address: u16, length: u16) -> Result<(), B::Error> {
-        let present = x_series::PRESENT_CURRENT;
-        let end = x_series::PRESENT_POSITION + x_series::PRESENT_POSITION_LEN;
-        if self.pending && ranges_overlap(address, length, present, end - present) {
-            self.pending = false;
-            // A servo without torque does not move; the body executes what the
-            // torque-on servos aim for, the others hold where they are.
-            let now = self.present_angles();
-            let mut goal = now;
-            for (k, s) in self.servos.iter().enumerate() {
-                if s.torque_on() {
-                    goal[k] = s.joint.from_ticks(s.u32_at(x_series::GOAL_POSITION));
-                }
-            }
-            if goal != now {
-                let command = nearest_command(&goal);
-                let obs = self.body.execute(&command, &mut self.rng)?;
-                self.executed.push(command);
-                self.set_present(&obs.joints_deg);
-            }
-        }
-        Ok(())
     }
 
     fn present_angles(&self) -> [f64; N_JOINTS] {
