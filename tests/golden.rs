@@ -206,6 +206,20 @@ fn rule_set_commands(d: &Path, hashes: &mut BTreeMap<String, String>) {
         ],
         2,
     );
+    // Deploy runs frozen, so it takes only a report vetted frozen (docs/hardware.md).
+    run(
+        d,
+        &[
+            "vet",
+            "--rules",
+            "out/paper/seed-4/rules.json",
+            "--frozen",
+            "--out",
+            "out/vet-4-frozen",
+            "--quiet",
+        ],
+        0,
+    );
     stdout(
         "deploy-dry-run.txt",
         run(
@@ -216,7 +230,7 @@ fn rule_set_commands(d: &Path, hashes: &mut BTreeMap<String, String>) {
                 "--rules",
                 "out/paper/seed-4/rules.json",
                 "--report",
-                "out/paper/seed-4/vet/vetting.json",
+                "out/vet-4-frozen/vetting.json",
                 "--commands",
                 "30",
                 "--out",

@@ -152,3 +152,94 @@ fn lost_replies_are_retried_and_then_reported_with_the_servo() {
     );
     assert!(!servos.lock().unwrap().any_torque_on());
 }
+
+/// A loopback whose replies from servo `corrupt` arrive with a broken CRC, and whose
+/// replies from servo `silent` do not arrive.
+struct Faulty {
+    inner: LoopbackLink<BoatModel>,
+    corrupt: u8,
+    silent: Option<u8>,
+}
+
+impl gaitlab_servo::link::Link for Faulty {
+    fn send(&mut self, bytes: &[u8]) -> std::io::Result<()> {
+        self.inner.send(bytes)
+    }
+
+    fn receive(&mut self, buf: &mut [u8], timeout: std::time::Duration) -> std::io::Result<usize> {
+        let n = self.inner.receive(buf, timeout)?;
+        // Status packets: FF FF FD 00 ID LEN_L LEN_H 55 ... CRC_L CRC_H; the loopback
+        // hands over whole packets, and they have no stuffing here.
+        let mut out = Vec::new();
+        let mut i = 0;
+        while i + 7 <= n {
+            let len = usize::from(u16::from_le_bytes([buf[i + 5], buf[i + 6]]));
+            let end = (i + 7 + len).min(n);
+            let mut packet = buf[i..end].to_vec();
+            let id = packet[4];
+            if id == self.corrupt {
+                *packet.last_mut().unwrap() ^= 0xFF;
+            }
+            if Some(id) != self.silent {
+                out.extend(packet);
+            }
+            i = end;
+        }
+        buf[..out.len()].copy_from_slice(&out);
+        Ok(out.len())
+    }
+}
+
+fn faulty(map: &HardwareMap, corrupt: u8, silent: Option<u8>) -> (SerialRobot<Faulty>, Servos) {
+    let robot = RobotSpec::oct1b();
+    let body = BoatModel::new(robot.clone(), BoatParams::default());
+    let servos = Arc::new(Mutex::new(
+        VirtualServos::new(map, &robot, body, 0).unwrap(),
+    ));
+    let link = Faulty {
+        inner: LoopbackLink::new(servos.clone()),
+        corrupt,
+        silent,
+    };
+    (SerialRobot::new(map, &robot, link), servos)
+}
+
+#[test]
+fn a_corrupted_reply_names_the_servo_id_it_carries() {
+    let map = map_from(&shipped());
+    // Alone, and with servo 1 silent as well (then servo 1 was blamed for ID 14's CRC).
+    for silent in [None, Some(1)] {
+        let (mut r, _) = faulty(&map, 14, silent);
+        let e = r.reset(&Command::STANDING, Pose::default()).unwrap_err();
+        let m = e.to_string();
+        assert!(
+            matches!(e, SerialError::NoReply { id: 14, .. }),
+            "blamed on the wrong servo: {m}"
+        );
+        assert!(
+            m.starts_with("servo 14 (joint `R3_alpha`): corrupted reply (ID 14: CRC mismatch"),
+            "{m}"
+        );
+        assert_eq!(
+            m.contains("no reply from servo 1 (joint `L1_beta`) either"),
+            silent.is_some(),
+            "{m}"
+        );
+    }
+}
+
+#[test]
+fn torque_off_is_read_back_from_every_servo() {
+    let map = map_from(&shipped());
+    let (mut r, servos) = robot_on(&map);
+    r.reset(&Command::STANDING, Pose::default()).unwrap();
+    assert!(servos.lock().unwrap().any_torque_on());
+    assert_eq!(r.switch_off_and_confirm(), Vec::<u8>::new());
+    assert!(!servos.lock().unwrap().any_torque_on());
+    // The servos whose answers do not arrive are named (and only they).
+    let (mut r, servos) = faulty(&map, 14, Some(3));
+    let _ = r.reset(&Command::STANDING, Pose::default());
+    assert_eq!(r.switch_off_and_confirm(), vec![3, 14]);
+    // They did hear the torque-off: only their answers were lost.
+    assert!(!servos.lock().unwrap().any_torque_on());
+}

@@ -324,6 +324,13 @@ impl<L: Link> SerialRobot<L> {
             replies: vec![None; ids.len()],
             problems: vec![None; ids.len()],
             other: None,
+            names: ids
+                .iter()
+                .map(|&id| {
+                    let joint = self.joints.iter().find(|j| j.id == id);
+                    (id, joint.map_or(String::new(), |j| j.name.clone()))
+                })
+                .collect(),
         };
         let mut buf = [0u8; 512];
         let deadline = Instant::now() + self.read_timeout * ids.len() as u32;
@@ -549,6 +556,8 @@ struct Gathered {
     /// What went wrong that names no servo asked (a packet whose ID was corrupted, a
     /// failed read).
     other: Option<String>,
+    /// ID and joint name of each servo asked.
+    names: Vec<(u8, String)>,
 }
 
 impl Gathered {
@@ -561,10 +570,22 @@ impl Gathered {
             .filter(missing)
             .find(|&k| self.problems[k].is_some())
             .or_else(|| (0..n).find(missing))?;
-        let what = self.problems[k]
+        let mut what = self.problems[k]
             .clone()
             .or_else(|| self.other.clone())
             .unwrap_or_else(|| "no reply within the read timeout".into());
+        // A second servo in trouble is named too, not mixed into the first one's story.
+        if let Some(j) = (0..n).filter(missing).find(|&j| j != k) {
+            let (id, joint) = &self.names[j];
+            what.push_str(&format!(
+                "; no reply from servo {id} (joint `{joint}`) either{}",
+                if (0..n).filter(missing).count() > 2 {
+                    " and from others"
+                } else {
+                    ""
+                }
+            ));
+        }
         Some((k, what))
     }
 }

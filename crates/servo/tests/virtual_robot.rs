@@ -167,3 +167,66 @@ fn an_over_current_stops_the_robot_with_torque_off() {
     assert!(e.to_string().contains("R1_alpha"), "{e}");
     assert!(!torque, "torque left on after an over-current");
 }
+
+/// The boat, taking `delay` of wall time per move (a slow simulation).
+struct Slow {
+    boat: BoatModel,
+    delay: Duration,
+}
+
+impl Body for Slow {
+    type Error = std::convert::Infallible;
+
+    fn reset(
+        &mut self,
+        command: &Command,
+        pose: Pose,
+    ) -> Result<gaitlab_core::body::Observation, Self::Error> {
+        self.boat.reset(command, pose)
+    }
+
+    fn execute(
+        &mut self,
+        command: &Command,
+        rng: &mut dyn rand::RngCore,
+    ) -> Result<gaitlab_core::body::Observation, Self::Error> {
+        std::thread::sleep(self.delay);
+        self.boat.execute(command, rng)
+    }
+}
+
+#[test]
+fn reads_are_answered_while_the_body_is_still_moving() {
+    let robot = RobotSpec::oct1b();
+    let map = map();
+    let body = Slow {
+        boat: BoatModel::new(robot.clone(), BoatParams::default()),
+        // Fifteen read timeouts: a reply that waited for the move would be lost.
+        delay: Duration::from_millis(300),
+    };
+    let servos = VirtualServos::new(&map, &robot, body, 0).unwrap();
+    let vr = Background::spawn(servos, Faults::default(), 1).unwrap();
+    let link = SerialLink::open(&vr.path, map.baud_rate).unwrap();
+    let mut r = SerialRobot::new(&map, &robot, link);
+    let target: Command = "22222222".parse().unwrap();
+    r.reset(&Command::STANDING, Pose::default()).unwrap();
+    let o = r.execute(&target, &mut rng());
+    let cycle = r.cycles().last().cloned();
+    let retries = r.retries_used();
+    drop(r);
+    let (_, servos) = vr.stop().unwrap();
+    let o = o.unwrap();
+    let cycle = cycle.unwrap();
+    assert_eq!(
+        retries, 0,
+        "every read was answered within the read timeout"
+    );
+    // The servos were polled while the body moved: they reported where they were, then
+    // where the move ended.
+    assert!(cycle.polls >= 3, "{} polls", cycle.polls);
+    assert!(cycle.reached && cycle.duration >= Duration::from_millis(300));
+    for (a, b) in o.joints_deg.iter().zip(target.joint_angles_deg()) {
+        assert!((a - b).abs() <= map.position_tolerance_deg, "{a} vs {b}");
+    }
+    assert_eq!(servos.executed(), &[target]);
+}

@@ -109,7 +109,8 @@ pub fn check(
     Ok(())
 }
 
-/// Check that the report was made the way deploy runs the rule set: frozen (deploy does
+/// Check that the report was made the way deploy runs the rule set (before [`check`],
+/// so that such a report is refused for that whatever its verdict): frozen (deploy does
 /// not learn), without `--set` overrides (the robot is the URDF's), with the built-in
 /// physics parameters (lenient physics is no evidence about the robot). The controller
 /// is checked by [`check`]; `trials`, `seed` and `stop_at_fall` may be anything (they
@@ -117,6 +118,13 @@ pub fn check(
 /// all the same).
 pub fn check_as_deployed(report_path: &str, report: &VetReport) -> Result<(), Refusal> {
     let p = &report.parameters;
+    // Parameters that do not match their hash say nothing reliable about how the
+    // report was made.
+    if p.sha256() != report.parameters_sha256 {
+        return Err(Refusal::ParametersChanged {
+            report: report_path.into(),
+        });
+    }
     let refuse = |what: String| {
         Err(Refusal::NotAsDeployed {
             report: report_path.into(),
@@ -127,13 +135,18 @@ pub fn check_as_deployed(report_path: &str, report: &VetReport) -> Result<(), Re
         return refuse("it was vetted in learning mode (parameters.mode = \"learning\")".into());
     }
     if p.overrides != Overrides::default() {
-        let set = differences(
-            &to_value(&Overrides::default()),
-            &to_value(&p.overrides),
-            "parameters.overrides",
-            ("none", "set"),
-        );
-        return refuse(format!("it was vetted with --set overrides ({set})"));
+        let set: Vec<String> = match to_value(&p.overrides) {
+            Value::Object(m) => m
+                .iter()
+                .filter(|(_, v)| !v.is_null())
+                .map(|(k, v)| format!("{k}={}", short(v)))
+                .collect(),
+            other => vec![short(&other)],
+        };
+        return refuse(format!(
+            "it was vetted with --set overrides (parameters.overrides: {})",
+            set.join(", ")
+        ));
     }
     if p.physics != PhysicsParams::default() {
         let d = differences(

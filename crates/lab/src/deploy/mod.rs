@@ -316,6 +316,9 @@ fn pass_gate(
     let report_text = files::read_to_string(report_path)?;
     let report = VetReport::from_json(&report_text, report_path).map_err(DeployError::Report)?;
     let report_label = report_path.display().to_string();
+    // How the report was made first: a learning-mode or lenient report is refused for
+    // that, whatever its verdict.
+    check_as_deployed(&report_label, &report)?;
     check(
         rules_label,
         bytes,
@@ -325,7 +328,6 @@ fn pass_gate(
         label,
         xml,
     )?;
-    check_as_deployed(&report_label, &report)?;
     let trials = report.parameters.trials;
     (io.note)(&format!(
         "re-running the vetting of {rules_label} ({trials} trial{}, up to {} commands each) before the robot moves…",
