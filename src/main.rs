@@ -9,11 +9,24 @@ use clap::Parser;
 mod cli;
 
 fn main() -> ExitCode {
-    match cli::run(cli::Cli::parse()) {
+    let parsed = cli::Cli::parse();
+    if let Err(e) = cli::signals::install() {
+        eprintln!("error: {e:#}");
+        return ExitCode::FAILURE;
+    }
+    match cli::run(parsed) {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::FAILURE
+            // A graceful command stopped by a signal may fail on the way out; the
+            // signal still decides the exit status.
+            match cli::signals::interrupted() {
+                Some((message, code)) => {
+                    eprintln!("{message}");
+                    code
+                }
+                None => ExitCode::FAILURE,
+            }
         }
     }
 }

@@ -1,12 +1,12 @@
 //! What several commands share: flag groups (flattened into their commands, so that a
 //! flag reads the same everywhere), the value enums of `--turn`, `--body` and
-//! `--placement`, the long help of `--set`, and the Ctrl-C flag.
+//! `--placement`, the long help of `--set`, and the stop flag of SIGINT and SIGTERM.
 
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Args;
 
 use gaitlab_boat::TurnConvention;
@@ -130,11 +130,9 @@ pub fn set_help_with(intro: &str) -> String {
     s
 }
 
-/// A flag set by Ctrl-C or SIGTERM.
+/// A flag set by SIGINT or SIGTERM, for a command that stops gracefully: it stops at its
+/// next safe point and returns, and the CLI then names the signal and exits 130 or 143
+/// (cli/signals.rs).
 pub fn stop_flag() -> Result<Arc<AtomicBool>> {
-    let stop = Arc::new(AtomicBool::new(false));
-    let s = stop.clone();
-    ctrlc::set_handler(move || s.store(true, Ordering::Relaxed))
-        .context("cannot install the Ctrl-C handler")?;
-    Ok(stop)
+    super::signals::stop_flag()
 }

@@ -11,9 +11,10 @@ use clap::Args;
 
 use super::common::{set_help, QuietArgs};
 use super::progress::{progress, style, Ticker};
+use super::signals;
 use gaitlab_lab::calibration::params_file as boat_params;
-use gaitlab_lab::experiment::comparison;
 use gaitlab_lab::experiment::{self, ExperimentFile};
+use gaitlab_lab::experiment::{comparison, resume};
 use gaitlab_physics::overrides::Overrides;
 
 /// Run an experiment file: one learning run per seed on the boat model (the paper: 10
@@ -22,14 +23,23 @@ use gaitlab_physics::overrides::Overrides;
 /// parameter and an optional family of perturbed robots. Prints the table; writes
 /// summary.csv, summary.md, every run's outputs in seed-<n>/ and its vetting in
 /// seed-<n>/vet/. With [[arm]] tables (experiments/reality-gap.toml) it does all of
-/// this once per boat model, in <arm>/, and writes comparison.md, .csv and .svg.
+/// this once per boat model, in <arm>/, and writes comparison.md, .csv and .svg. Each
+/// unit of work is marked complete (complete.json) once written: an interrupted run
+/// continues with --resume.
 #[derive(Args, Debug)]
 pub struct ExperimentArgs {
     /// The experiment file, e.g. experiments/paper.toml.
     pub file: PathBuf,
-    /// Output directory [default: results/<name>].
+    /// Output directory [default: results/<name>]. It must be new or empty, unless
+    /// --resume continues the run of this experiment it holds.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Continue an interrupted run of this experiment in its output directory: complete
+    /// units (a seed's learning, a vetting, a sweep value, a family robot) are read back,
+    /// the rest is done; the outputs are those of an uninterrupted run, byte for byte.
+    /// Refused if the directory holds a run of another experiment (or other flags).
+    #[arg(long)]
+    pub resume: bool,
     /// Override a model parameter of the physics model the rule sets are vetted on,
     /// NAME=VALUE, repeatable; replaces the same name in the file's [set] table.
     #[arg(long = "set", value_name = "NAME=VALUE", long_help = set_help())]
@@ -84,6 +94,28 @@ fn parse_seeds(text: &str) -> Result<Seeds, String> {
     Ok(Seeds(seeds))
 }
 
+/// The command line that continues this run: this one, with `--resume`.
+fn resume_command() -> String {
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    if !args.iter().any(|a| a == "--resume") {
+        args.push("--resume".into());
+    }
+    let quoted: Vec<String> = args
+        .iter()
+        .map(|a| {
+            if !a.is_empty()
+                && a.chars()
+                    .all(|c| c.is_ascii_alphanumeric() || "-_./=,:+@".contains(c))
+            {
+                a.clone()
+            } else {
+                format!("'{}'", a.replace('\'', "'\\''"))
+            }
+        })
+        .collect();
+    format!("gaitlab {}", quoted.join(" "))
+}
+
 /// Most seeds one `--seeds` may name (each is a learning run and its vettings).
 const MAX_SEEDS: u64 = 10_000;
 
@@ -100,6 +132,16 @@ pub fn run(a: ExperimentArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| Path::new("results").join(&exp.name));
+    resume::prepare(&out, &exp, a.resume)?;
+    let units = resume::unit_count(&exp);
+    let (dir, again) = (out.clone(), resume_command());
+    signals::on_interrupt(move || {
+        format!(
+            "{} of {units} units complete in {}, resume with `{again}`",
+            resume::complete_units(&dir),
+            dir.display()
+        )
+    });
     let pb = progress(
         (exp.seeds.len() * (exp.episodes + exp.fine_tune_episodes)) as u64,
         a.progress.quiet,

@@ -10,10 +10,12 @@ use super::progress::progress;
 use gaitlab_lab::calibration::params_file as boat_params;
 use gaitlab_lab::experiment::ExperimentFile;
 use gaitlab_lab::learning::learn;
-use gaitlab_lab::outputs;
+use gaitlab_lab::{outputs, units};
 
 /// One learning run on the boat model: writes rules.json, history.csv, steps.csv and
-/// the plots (paper Figs 10-13) to the output directory.
+/// the plots (paper Figs 10-13) to the output directory, then complete.json (the outputs
+/// are complete only with it). A directory holding a complete earlier output of gaitlab
+/// has it replaced; any other non-empty directory is refused.
 #[derive(Args, Debug)]
 pub struct LearnArgs {
     /// Seed of the run; the same seed gives byte-identical outputs.
@@ -22,7 +24,8 @@ pub struct LearnArgs {
     /// Number of episodes [default: the experiment's, 90 for the paper].
     #[arg(long)]
     pub episodes: Option<usize>,
-    /// Output directory (created if missing).
+    /// Output directory (created if missing; new, empty, or holding a complete earlier
+    /// gaitlab output, which is replaced).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
     /// Experiment file (TOML) with the parameters [default: the paper's values].
@@ -64,6 +67,8 @@ pub fn run(a: LearnArgs) -> Result<()> {
     }
     let seed = a.seed;
     let (robot, label) = exp.robot()?;
+    // Before the learning, so that a refused --out costs nothing.
+    units::prepare_dir(&a.out)?;
     let pb = progress(episodes as u64, false, "episodes");
     pb.set_message(format!("seed {seed}"));
     let run = learn(&robot, &exp.learning_params(), seed, episodes, &mut |_| {
@@ -71,6 +76,16 @@ pub fn run(a: LearnArgs) -> Result<()> {
     });
     pb.finish_and_clear();
     let (s, _) = outputs::write_run(&a.out, &run, &label, &exp.trajectory_episodes)?;
+    // Last: an interrupted write leaves a directory without it, which is incomplete.
+    let params = serde_json::to_string(&run.params)?;
+    let inputs = units::inputs_hash(&[
+        b"learn",
+        params.as_bytes(),
+        label.as_bytes(),
+        &seed.to_le_bytes(),
+        &(episodes as u64).to_le_bytes(),
+    ]);
+    units::mark(&a.out, &format!("learning, seed {seed}"), &inputs)?;
     say!(
         "seed {seed}: goal reached in {} of {episodes} episodes ({} of the last {}); steps stabilized at episode {}; {} rules. Outputs in {}",
         s.goals,

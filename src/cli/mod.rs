@@ -24,6 +24,7 @@ mod experiment;
 mod export_mjcf;
 mod learn;
 mod progress;
+pub mod signals;
 mod stability;
 mod trial;
 mod vet;
@@ -56,8 +57,18 @@ enum Cmd {
     ExportMjcf(export_mjcf::ExportMjcfArgs),
 }
 
-/// Run the command; its exit status when it ran (`vet` fails with 2).
+/// Run the command; its exit status when it ran (`vet` fails with 2, a command stopped
+/// by SIGINT or SIGTERM with 130 or 143).
 pub fn run(cli: Cli) -> Result<ExitCode> {
+    let code = run_command(cli)?;
+    if let Some((message, code)) = signals::interrupted() {
+        eprintln!("{message}");
+        return Ok(code);
+    }
+    Ok(code)
+}
+
+fn run_command(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Cmd::Boat(a) => boat::run(a)?,
         Cmd::Walk(a) => walk::run(a)?,

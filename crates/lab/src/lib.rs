@@ -19,6 +19,7 @@ pub mod parallel;
 pub mod provenance;
 pub mod ruleset;
 pub mod trial;
+pub mod units;
 pub mod vetting;
 pub mod walk;
 

@@ -1,17 +1,19 @@
 //! `[family]`: the learned rule sets vetted on every robot of the perturbed family.
 
-use std::path::Path;
+use std::sync::Mutex;
 
 use serde::Serialize;
 
-use crate::experiment::file::{ExperimentError, ExperimentFile};
+use crate::experiment::file::ExperimentError;
+use crate::experiment::protocol::Units;
+use crate::experiment::resume;
 use crate::experiment::transfer::Transfer;
 use crate::family::Family;
 use crate::files::{self};
 use crate::outputs::{self};
 use crate::parallel::parallel_map;
-use crate::ruleset::RuleSetFile;
-use crate::vetting::{self, PhysicsTarget, VetError, VetSettings};
+use crate::units;
+use crate::vetting::{self, PhysicsTarget, VetSettings};
 use gaitlab_physics::overrides::{self, Overrides};
 
 /// The vetting of every rule set on one robot of the perturbed family.
@@ -48,22 +50,48 @@ pub fn overrides_label(o: &Overrides) -> String {
         .join(" ")
 }
 
-/// Vet every rule set on every robot of the family: one flat parallel list of (robot,
-/// rule set) pairs, so both cores stay busy to the end.
+/// Vet every rule set on every robot of the family, each robot a unit
+/// (`out/family/robot-K/`, a report `seed-N.vetting.json` per rule set): complete robots
+/// are read back; the others' (robot, rule set) pairs are vetted in one flat parallel
+/// list, so both cores stay busy to the end, each report written as it is done and a
+/// robot marked complete when its last report is written.
 fn vet_family(
-    exp: &ExperimentFile,
+    u: &Units,
     fam: &Family,
-    rules: &[(RuleSetFile, String)],
     target: &PhysicsTarget,
     on_command: &(dyn Fn() + Sync),
-) -> Result<Vec<FamilyVet>, VetError> {
+) -> Result<Vec<FamilyVet>, ExperimentError> {
+    let exp = u.exp;
+    let rules = u.rule_sets;
     let members = fam.members(&exp.set);
+    let all: Vec<_> = rules.iter().collect();
+    let names: Vec<(String, u64)> = rules
+        .iter()
+        .map(|(f, _)| (format!("seed-{}.vetting.json", f.seed), f.seed))
+        .collect();
+    let dir = |j: usize| u.out.join("family").join(format!("robot-{}", j + 1));
+    let hash = |j: usize| {
+        let o = serde_json::to_string(&members[j]).expect("overrides serialize");
+        u.hash(&format!("family robot {} {o}", j + 1), &all)
+    };
+    let mut done: Vec<Option<Vec<Transfer>>> = (0..members.len())
+        .map(|j| {
+            units::is_complete(&dir(j), &hash(j))
+                .then(|| resume::load_transfers(&dir(j), &names))
+                .flatten()
+        })
+        .collect();
     let pairs: Vec<(usize, usize)> = (0..members.len())
+        .filter(|&j| done[j].is_none())
         .flat_map(|j| (0..rules.len()).map(move |i| (j, i)))
         .collect();
-    let mut vetted = parallel_map(&pairs, &|&(j, i): &(usize, usize)| {
+    // Reports still to write per robot: the worker that writes a robot's last marks it.
+    let left: Vec<Mutex<usize>> = (0..members.len())
+        .map(|_| Mutex::new(rules.len()))
+        .collect();
+    let vetted = parallel_map(&pairs, &|&(j, i): &(usize, usize)| {
         let (file, text) = &rules[i];
-        vetting::vet(
+        let v = vetting::vet(
             file,
             text.as_bytes(),
             &format!("seed-{}/rules.json", file.seed),
@@ -76,47 +104,52 @@ fn vet_family(
                 ..exp.vet.clone()
             },
             on_command,
-        )
-    })
-    .into_iter();
-    let mut out = Vec::new();
-    for (j, o) in members.iter().enumerate() {
-        let mut transfers = Vec::new();
-        for (file, _) in rules {
-            let v = vetted.next().expect("one vetting per pair")?;
-            transfers.push(Transfer {
-                seed: file.seed,
-                report: v.report,
-            });
+        )?;
+        files::write_atomic(&dir(j).join(&names[i].0), v.report.to_json().as_bytes())?;
+        let mut n = left[j].lock().expect("no worker panics holding the lock");
+        *n -= 1;
+        if *n == 0 {
+            units::mark(&dir(j), &format!("family, robot {}", j + 1), &hash(j))?;
         }
-        out.push(FamilyVet {
+        Ok::<_, ExperimentError>(Transfer {
+            seed: file.seed,
+            report: v.report,
+        })
+    });
+    let mut vetted = vetted.into_iter();
+    for slot in done.iter_mut() {
+        if slot.is_none() {
+            let mut transfers = Vec::new();
+            for _ in rules {
+                transfers.push(vetted.next().expect("one vetting per pair")?);
+            }
+            *slot = Some(transfers);
+        }
+    }
+    Ok(members
+        .iter()
+        .zip(done)
+        .enumerate()
+        .map(|(j, (o, transfers))| FamilyVet {
             robot: j + 1,
             overrides: o.clone(),
-            transfers,
-        });
-    }
-    Ok(out)
+            transfers: transfers.expect("every robot vetted or read back"),
+        })
+        .collect())
 }
 
-/// Vet every rule set on every robot of the perturbed family; writes each report to
-/// `out/family/robot-K/seed-N.vetting.json` and the rows to `out/family.csv`.
+/// Vet every rule set on every robot of the perturbed family (each report in
+/// `out/family/robot-K/seed-N.vetting.json`) and write the rows to `out/family.csv`.
 pub(crate) fn run_family(
-    exp: &ExperimentFile,
+    u: &Units,
     fam: &Family,
-    rule_sets: &[(RuleSetFile, String)],
     target: &PhysicsTarget,
-    out: &Path,
     on_command: &(dyn Fn() + Sync),
 ) -> Result<Vec<FamilyVet>, ExperimentError> {
-    let family = vet_family(exp, fam, rule_sets, target, on_command)?;
+    let family = vet_family(u, fam, target, on_command)?;
     let mut rows = Vec::new();
     for f in &family {
-        let dir = out.join("family").join(format!("robot-{}", f.robot));
         for v in &f.transfers {
-            files::write_atomic(
-                &dir.join(format!("seed-{}.vetting.json", v.seed)),
-                v.report.to_json().as_bytes(),
-            )?;
             let first = v.first();
             rows.push(FamilyRow {
                 robot: f.robot,
@@ -130,6 +163,6 @@ pub(crate) fn run_family(
             });
         }
     }
-    outputs::write_csv(&out.join("family.csv"), &rows)?;
+    outputs::write_csv(&u.out.join("family.csv"), &rows)?;
     Ok(family)
 }

@@ -8,13 +8,15 @@
 //! calibrated on physics, calibrated with noise, ...) and a comparison table sums them up.
 //!
 //! Files: `file` (the TOML), `protocol` (the run), `transfer`, `sweep`, `family`,
-//! `summary` (the tables), `comparison` (`[[arm]]`s). Dependencies run one way:
-//! comparison -> protocol -> summary -> sweep, family -> transfer -> file.
+//! `summary` (the tables), `comparison` (`[[arm]]`s), `resume` (the output directory's
+//! run record, and reading complete units back). Dependencies run one way:
+//! comparison -> protocol -> summary -> sweep, family -> transfer, resume -> file.
 
 pub mod comparison;
 pub mod family;
 pub mod file;
 pub mod protocol;
+pub mod resume;
 pub mod summary;
 pub mod sweep;
 pub mod transfer;

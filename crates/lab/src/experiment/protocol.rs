@@ -1,23 +1,25 @@
 //! The paper's protocol (§5): learn every seed in parallel, write each run, vet every
-//! rule set, then the sweep and the family, and the summary.
+//! rule set, then the sweep and the family, and the summary. Each seed's learning and
+//! each vetting is a unit marked complete once written (`units`); a complete unit is
+//! read back rather than redone (`resume`), so a resumed run writes the same bytes.
 
 use std::path::Path;
 
 use crate::experiment::family::run_family;
 use crate::experiment::file::{ExperimentError, ExperimentFile};
+use crate::experiment::resume::{self, LearnedUnit};
 use crate::experiment::summary::{ExperimentResult, WallTime};
 use crate::experiment::sweep::{run_sweep, write_sweep};
-use crate::experiment::transfer::Transfer;
-use crate::experiment::transfer::{to_transfers, vet_all};
+use crate::experiment::transfer::{vet_one, Transfer};
 use crate::files::{self};
 use std::time::Instant;
 
-use crate::learning::RunSummary;
 use crate::learning::{fine_tune, learn, learn_on, LearnOn, LearningRun};
 use crate::outputs::{self, OutputError};
 use crate::parallel::parallel_map;
 use crate::ruleset::RuleSetFile;
-use crate::vetting::{self, PhysicsTarget, Vetting};
+use crate::units;
+use crate::vetting::{self, PhysicsTarget};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::urdf::{self};
 use gaitlab_plot::{self as plot, Trajectory};
@@ -31,23 +33,34 @@ pub fn learn_all(
     target: &PhysicsTarget,
     on_episode: &(dyn Fn() + Sync),
 ) -> Result<Vec<LearningRun>, ExperimentError> {
+    parallel_map(&exp.seeds, &|&seed| {
+        learn_seed(exp, robot, target, seed, on_episode)
+    })
+    .into_iter()
+    .collect()
+}
+
+/// One seed's learning run (boat or physics, then the fine-tuning).
+fn learn_seed(
+    exp: &ExperimentFile,
+    robot: &RobotSpec,
+    target: &PhysicsTarget,
+    seed: u64,
+    on_episode: &(dyn Fn() + Sync),
+) -> Result<LearningRun, ExperimentError> {
     let params = exp.learning_params();
     let physics = || -> Result<_, ExperimentError> {
         Ok(target.model()?.with_controller(params.controller.clone()))
     };
-    parallel_map(&exp.seeds, &|&seed| {
-        let tick = &mut |_: &_| on_episode();
-        let run = match exp.learn_on {
-            LearnOn::Boat => learn(robot, &params, seed, exp.episodes, tick),
-            LearnOn::Physics => learn_on(&mut physics()?, &params, seed, exp.episodes, tick)?,
-        };
-        Ok(match exp.fine_tune_episodes {
-            0 => run,
-            k => fine_tune(run, &mut physics()?, k, tick)?,
-        })
+    let tick = &mut |_: &_| on_episode();
+    let run = match exp.learn_on {
+        LearnOn::Boat => learn(robot, &params, seed, exp.episodes, tick),
+        LearnOn::Physics => learn_on(&mut physics()?, &params, seed, exp.episodes, tick)?,
+    };
+    Ok(match exp.fine_tune_episodes {
+        0 => run,
+        k => fine_tune(run, &mut physics()?, k, tick)?,
     })
-    .into_iter()
-    .collect()
 }
 
 /// Progress callbacks of [`run`]: after every episode of every learning run, and after
@@ -82,18 +95,21 @@ pub fn run(
     if exp.vet.enabled || exp.learn_on == LearnOn::Physics || exp.fine_tune_episodes > 0 {
         nominal.model()?;
     }
+    let key = resume::experiment_hash(exp, &urdf_xml);
     let started = Instant::now();
-    let runs = learn_all(exp, &robot, &nominal, progress.on_episode)?;
+    let learned = parallel_map(&exp.seeds, &|&seed| {
+        learning_unit(exp, &key, &robot, &nominal, seed, out, progress.on_episode)
+    });
     let learning_s = started.elapsed().as_secs_f64();
-    let (summaries, rule_sets) = write_runs(exp, &runs, &urdf_label, out)?;
-    let trajs: Vec<Trajectory> = runs
-        .iter()
-        .map(|run| {
-            let mut t = outputs::episode_trajectory(run, exp.episodes);
-            t.label = format!("seed {}", run.seed);
-            t
-        })
-        .collect();
+    let mut summaries = Vec::new();
+    let mut rule_sets = Vec::new();
+    let mut trajs: Vec<Trajectory> = Vec::new();
+    for l in learned {
+        let l = l?;
+        summaries.push(l.file.summary.clone());
+        trajs.push(l.trajectory);
+        rule_sets.push((l.file, l.text));
+    }
 
     let mut transfers = Vec::new();
     let mut sweep = Vec::new();
@@ -112,12 +128,18 @@ pub fn run(
             physics: &exp.physics,
         };
         let started = Instant::now();
-        transfers = vet_nominal(exp, &rule_sets, &target, out, progress.on_command)?;
+        let units = Units {
+            exp,
+            key: &key,
+            rule_sets: &rule_sets,
+            out,
+        };
+        transfers = vet_nominal(&units, &target, progress.on_command)?;
         if let Some(sw) = &exp.sweep {
-            sweep = run_sweep(exp, sw, &rule_sets, &target, out, progress.on_command)?;
+            sweep = run_sweep(&units, sw, &target, progress.on_command)?;
         }
         if let Some(fam) = &exp.family {
-            family = run_family(exp, fam, &rule_sets, &target, out, progress.on_command)?;
+            family = run_family(&units, fam, &target, progress.on_command)?;
         }
         vetting_s = started.elapsed().as_secs_f64();
     }
@@ -151,58 +173,96 @@ pub fn run(
     Ok(result)
 }
 
-/// Learned rule sets with the JSON text of each as written (what vetting hashes).
-type RuleSets = Vec<(RuleSetFile, String)>;
-
-/// Write every learning run to `out/seed-N/`; returns the summaries and the rule sets
-/// with their JSON text (what vetting hashes), in seed order.
-fn write_runs(
-    exp: &ExperimentFile,
-    runs: &[LearningRun],
-    urdf_label: &str,
-    out: &Path,
-) -> Result<(Vec<RunSummary>, RuleSets), ExperimentError> {
-    let written = parallel_map(runs, &|run: &LearningRun| {
-        let dir = out.join(format!("seed-{}", run.seed));
-        outputs::write_run(&dir, run, urdf_label, &exp.trajectory_episodes)
-    });
-    let mut summaries = Vec::new();
-    let mut rule_sets = Vec::new();
-    for w in written {
-        let (summary, file) = w?;
-        summaries.push(summary);
-        let text = file.to_json().map_err(|e| {
-            OutputError::from(crate::ruleset::RuleSetError::Encode {
-                path: out.join(format!("seed-{}/rules.json", file.seed)),
-                message: e.to_string(),
-            })
-        })?;
-        rule_sets.push((file, text));
-    }
-    Ok((summaries, rule_sets))
+/// What the vetting units of one run share: the experiment, its [`resume::experiment_hash`],
+/// the learned rule sets in seed order, and the output directory.
+pub(crate) struct Units<'a> {
+    pub exp: &'a ExperimentFile,
+    pub key: &'a str,
+    pub rule_sets: &'a [(RuleSetFile, String)],
+    pub out: &'a Path,
 }
 
-/// Vet every rule set on the nominal robot and write each vetting to `out/seed-N/vet/`.
-fn vet_nominal(
+impl Units<'_> {
+    /// The inputs hash of a vetting unit: its kind and parameters, the experiment and
+    /// the rule sets it vets.
+    pub(crate) fn hash(&self, what: &str, rules: &[&(RuleSetFile, String)]) -> String {
+        let shas: Vec<String> = rules
+            .iter()
+            .map(|(_, text)| crate::provenance::sha256_hex(text.as_bytes()))
+            .collect();
+        let mut parts: Vec<&[u8]> = vec![what.as_bytes(), self.key.as_bytes()];
+        parts.extend(shas.iter().map(|s| s.as_bytes()));
+        units::inputs_hash(&parts)
+    }
+}
+
+/// One seed's learning unit in `out/seed-N/`: read back if complete, else learned,
+/// written and marked complete. The rule set comes with its JSON text and the
+/// trajectory of its last boat episode.
+fn learning_unit(
     exp: &ExperimentFile,
-    rule_sets: &[(RuleSetFile, String)],
+    key: &str,
+    robot: &RobotSpec,
     target: &PhysicsTarget,
+    seed: u64,
     out: &Path,
+    on_episode: &(dyn Fn() + Sync),
+) -> Result<LearnedUnit, ExperimentError> {
+    let dir = out.join(format!("seed-{seed}"));
+    let hash = units::inputs_hash(&[b"learning", key.as_bytes(), &seed.to_le_bytes()]);
+    if units::is_complete(&dir, &hash) {
+        if let Some(done) = resume::load_learned(&dir, exp.episodes) {
+            for _ in 0..exp.episodes + exp.fine_tune_episodes {
+                on_episode();
+            }
+            return Ok(done);
+        }
+    }
+    let run = learn_seed(exp, robot, target, seed, on_episode)?;
+    let urdf_label = target.urdf_label;
+    let (_, file) = outputs::write_run(&dir, &run, urdf_label, &exp.trajectory_episodes)?;
+    let text = file.to_json().map_err(|e| {
+        OutputError::from(crate::ruleset::RuleSetError::Encode {
+            path: dir.join("rules.json"),
+            message: e.to_string(),
+        })
+    })?;
+    let mut trajectory = outputs::episode_trajectory(&run, exp.episodes);
+    trajectory.label = format!("seed {seed}");
+    units::mark(&dir, &format!("learning, seed {seed}"), &hash)?;
+    Ok(LearnedUnit {
+        file,
+        text,
+        trajectory,
+    })
+}
+
+/// Vet every rule set on the nominal robot, each a unit in `out/seed-N/vet/`: read back
+/// if complete, else vetted, written and marked complete.
+fn vet_nominal(
+    u: &Units,
+    target: &PhysicsTarget,
     on_command: &(dyn Fn() + Sync),
 ) -> Result<Vec<Transfer>, ExperimentError> {
-    let vetted = vet_all(exp, rule_sets, target, on_command)?;
-    let pairs: Vec<(&Vetting, u64)> = vetted
-        .iter()
-        .zip(rule_sets.iter().map(|(f, _)| f.seed))
-        .collect();
-    let written = parallel_map(&pairs, &|&(v, seed): &(&Vetting, u64)| {
-        let dir = out.join(format!("seed-{seed}")).join("vet");
-        vetting::write_vetting(&dir, v, &exp.task)
+    let done = parallel_map(u.rule_sets, &|r: &(RuleSetFile, String)| {
+        let seed = r.0.seed;
+        let dir = u.out.join(format!("seed-{seed}")).join("vet");
+        let hash = u.hash("vetting", &[r]);
+        if units::is_complete(&dir, &hash) {
+            let name = [("vetting.json".to_string(), seed)];
+            if let Some(mut t) = resume::load_transfers(&dir, &name) {
+                return Ok(t.remove(0));
+            }
+        }
+        let v = vet_one(u.exp, r, target, on_command)?;
+        vetting::write_vetting(&dir, &v, &u.exp.task)?;
+        units::mark(&dir, &format!("vetting, seed {seed}"), &hash)?;
+        Ok::<_, ExperimentError>(Transfer {
+            seed,
+            report: v.report,
+        })
     });
-    for w in written {
-        w?;
-    }
-    Ok(to_transfers(vetted, rule_sets))
+    done.into_iter().collect()
 }
 
 /// Write `summary.csv`, `summary.md` and `trajectories.svg` (the last episode of each

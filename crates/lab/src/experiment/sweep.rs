@@ -5,12 +5,14 @@ use std::path::Path;
 use serde::Serialize;
 
 use crate::experiment::file::{ExperimentError, ExperimentFile, Sweep};
+use crate::experiment::protocol::Units;
+use crate::experiment::resume;
 use crate::experiment::transfer::{
     mean_falls, median_steps_to_goal, to_transfers, vet_all, Transfer,
 };
 use crate::files::{self};
 use crate::outputs::{self, OutputError};
-use crate::ruleset::RuleSetFile;
+use crate::units;
 use crate::vetting::{PhysicsTarget, TrialReport};
 use gaitlab_plot::{self as plot, SweepPoint};
 
@@ -44,34 +46,50 @@ pub(crate) fn sweep_row(parameter: &str, value: f64, vetted: &[Transfer]) -> Swe
     }
 }
 
-/// Vet every rule set once per value of the swept parameter; writes each report to
-/// `out/sweep/NAME=VALUE/seed-N.vetting.json`.
+/// Vet every rule set once per value of the swept parameter; each value is a unit,
+/// `out/sweep/NAME=VALUE/` with a report `seed-N.vetting.json` per rule set: read back
+/// if complete, else vetted, written and marked complete.
 pub(crate) fn run_sweep(
-    exp: &ExperimentFile,
+    u: &Units,
     sw: &Sweep,
-    rule_sets: &[(RuleSetFile, String)],
     target: &PhysicsTarget,
-    out: &Path,
     on_command: &(dyn Fn() + Sync),
 ) -> Result<Vec<SweepRow>, ExperimentError> {
+    let exp = u.exp;
     let mut sweep = Vec::new();
     for &value in &sw.values {
-        let mut o = exp.set.clone();
-        o.set(&sw.parameter, value)?;
-        let t = PhysicsTarget {
-            overrides: &o,
-            ..*target
+        let label = format!("{}={}", sw.parameter, value);
+        let dir = u.out.join("sweep").join(&label);
+        let names: Vec<(String, u64)> = u
+            .rule_sets
+            .iter()
+            .map(|(f, _)| (format!("seed-{}.vetting.json", f.seed), f.seed))
+            .collect();
+        let all: Vec<_> = u.rule_sets.iter().collect();
+        let hash = u.hash(&format!("sweep {label} {:?}", value.to_bits()), &all);
+        let loaded = units::is_complete(&dir, &hash)
+            .then(|| resume::load_transfers(&dir, &names))
+            .flatten();
+        let vetted = match loaded {
+            Some(v) => v,
+            None => {
+                let mut o = exp.set.clone();
+                o.set(&sw.parameter, value)?;
+                let t = PhysicsTarget {
+                    overrides: &o,
+                    ..*target
+                };
+                let vetted = to_transfers(vet_all(exp, u.rule_sets, &t, on_command)?, u.rule_sets);
+                for v in &vetted {
+                    files::write_atomic(
+                        &dir.join(format!("seed-{}.vetting.json", v.seed)),
+                        v.report.to_json().as_bytes(),
+                    )?;
+                }
+                units::mark(&dir, &format!("sweep, {label}"), &hash)?;
+                vetted
+            }
         };
-        let vetted = to_transfers(vet_all(exp, rule_sets, &t, on_command)?, rule_sets);
-        let dir = out
-            .join("sweep")
-            .join(format!("{}={}", sw.parameter, value));
-        for v in &vetted {
-            files::write_atomic(
-                &dir.join(format!("seed-{}.vetting.json", v.seed)),
-                v.report.to_json().as_bytes(),
-            )?;
-        }
         sweep.push(sweep_row(&sw.parameter, value, &vetted));
     }
     Ok(sweep)

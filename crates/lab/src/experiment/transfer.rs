@@ -37,6 +37,23 @@ pub fn mean_falls(trials: &[&TrialReport]) -> f64 {
     trials.iter().map(|t| t.falls as f64).sum::<f64>() / trials.len().max(1) as f64
 }
 
+/// Vet one learned rule set (its JSON text as written) on `target`.
+pub(crate) fn vet_one(
+    exp: &ExperimentFile,
+    (file, text): &(RuleSetFile, String),
+    target: &PhysicsTarget,
+    on_command: &(dyn Fn() + Sync),
+) -> Result<Vetting, VetError> {
+    vetting::vet(
+        file,
+        text.as_bytes(),
+        &format!("seed-{}/rules.json", file.seed),
+        target,
+        &exp.vet,
+        on_command,
+    )
+}
+
 /// Vet every learned rule set on `target`, in parallel; results in seed order.
 pub(crate) fn vet_all(
     exp: &ExperimentFile,
@@ -44,15 +61,8 @@ pub(crate) fn vet_all(
     target: &PhysicsTarget,
     on_command: &(dyn Fn() + Sync),
 ) -> Result<Vec<Vetting>, VetError> {
-    parallel_map(rules, &|(file, text): &(RuleSetFile, String)| {
-        vetting::vet(
-            file,
-            text.as_bytes(),
-            &format!("seed-{}/rules.json", file.seed),
-            target,
-            &exp.vet,
-            on_command,
-        )
+    parallel_map(rules, &|r: &(RuleSetFile, String)| {
+        vet_one(exp, r, target, on_command)
     })
     .into_iter()
     .collect()

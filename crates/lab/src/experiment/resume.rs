@@ -1,0 +1,183 @@
+//! An experiment's output directory and resuming it (docs/decisions.md, "Interruption,
+//! resume and output directories"). The directory records which experiment it holds
+//! (`gaitlab-run.json`: the hash of the experiment as run, flags applied, and of its
+//! URDF); every unit (a seed's learning, its vetting, the sweep at one value, the family
+//! on one robot) is marked complete by `units`. A run into a directory that holds an
+//! earlier run is refused unless resumed; resuming skips the complete units, reading
+//! their results back from their files, and redoes the rest, so that the outputs are
+//! byte for byte those of an uninterrupted run.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::experiment::file::{ExperimentError, ExperimentFile};
+use crate::experiment::transfer::Transfer;
+use crate::files::{self, FileError};
+use crate::ruleset::RuleSetFile;
+use crate::units;
+use crate::vetting::VetReport;
+use gaitlab_core::history::{path, StepRecord};
+use gaitlab_plot::Trajectory;
+
+/// The run record's file name, in the experiment's output directory.
+pub const RUN_RECORD: &str = "gaitlab-run.json";
+const SCHEMA: &str = "gaitlab-run/1";
+
+/// `gaitlab-run.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RunRecord {
+    schema: String,
+    command: String,
+    /// [`experiment_hash`] of the experiment as run.
+    experiment_sha256: String,
+    /// Units of work of the run ([`unit_count`]).
+    units: usize,
+}
+
+/// What identifies an experiment run: the experiment as run (the file with `--seeds`,
+/// `--set` and `--boat-params` applied) and the text of its URDF.
+pub fn experiment_hash(exp: &ExperimentFile, urdf_xml: &str) -> String {
+    let json = serde_json::to_string(exp).expect("an experiment serializes");
+    units::inputs_hash(&[b"experiment", json.as_bytes(), urdf_xml.as_bytes()])
+}
+
+/// Units of work of an experiment: per arm, a learning run per seed and, when it vets, a
+/// vetting per seed, one per value of the sweep and one per robot of the family. (A
+/// comparison's calibration is not one: it is redone on resume.)
+pub fn unit_count(exp: &ExperimentFile) -> usize {
+    let vet = if exp.vet.enabled {
+        exp.seeds.len()
+            + exp.sweep.as_ref().map_or(0, |s| s.values.len())
+            + exp.family.as_ref().map_or(0, |f| f.robots)
+    } else {
+        0
+    };
+    (exp.seeds.len() + vet) * exp.arms.len().max(1)
+}
+
+/// Units marked complete under `out`.
+pub fn complete_units(out: &Path) -> usize {
+    units::count_markers(out)
+}
+
+fn refuse(out: &Path, message: String) -> ExperimentError {
+    ExperimentError::Invalid {
+        path: out.to_path_buf(),
+        message,
+    }
+}
+
+/// Make `out` ready for a run of `exp`: a missing or empty directory gets the run
+/// record; one that holds an earlier run of the same experiment is continued when
+/// `resume` (its leftover temporary files removed) and refused otherwise; anything else
+/// is refused. Nothing is deleted but temporary files of killed writes.
+pub fn prepare(out: &Path, exp: &ExperimentFile, resume: bool) -> Result<(), ExperimentError> {
+    let (xml, _) = gaitlab_core::oct1b::urdf_text_or_embedded(exp.urdf.as_deref())?;
+    let hash = experiment_hash(exp, &xml);
+    let record = RunRecord {
+        schema: SCHEMA.into(),
+        command: "experiment".into(),
+        experiment_sha256: hash.clone(),
+        units: unit_count(exp),
+    };
+    let empty = match std::fs::read_dir(out) {
+        Ok(mut entries) => entries.next().is_none(),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => true,
+        Err(source) => {
+            return Err(FileError::Read {
+                path: out.to_path_buf(),
+                source,
+            }
+            .into())
+        }
+    };
+    if !empty {
+        let found = std::fs::read_to_string(out.join(RUN_RECORD))
+            .ok()
+            .and_then(|t| serde_json::from_str::<RunRecord>(&t).ok())
+            .filter(|r| r.schema == SCHEMA);
+        let Some(found) = found else {
+            return Err(refuse(
+                out,
+                format!(
+                    "the output directory is not empty and holds no {RUN_RECORD} of an experiment run; remove it or choose another --out (nothing in it was changed)"
+                ),
+            ));
+        };
+        if found.experiment_sha256 != hash {
+            return Err(refuse(
+                out,
+                "the output directory holds a run of a different experiment (another file, or other --seeds, --set or --boat-params, or another URDF); choose another --out, or remove it (nothing in it was changed)".into(),
+            ));
+        }
+        if !resume {
+            return Err(refuse(
+                out,
+                format!(
+                    "the output directory holds an earlier run of this experiment ({} of {} units complete); add --resume to continue it (complete units are kept), or remove it or choose another --out (nothing in it was changed)",
+                    complete_units(out),
+                    found.units
+                ),
+            ));
+        }
+        units::remove_temps(out)?;
+    }
+    let mut json = serde_json::to_string_pretty(&record).expect("the record serializes");
+    json.push('\n');
+    files::write_atomic(&out.join(RUN_RECORD), json.as_bytes())?;
+    Ok(())
+}
+
+/// A complete learning unit read back: the rule set as written (the summary is in it)
+/// and the last boat episode's trajectory (for `trajectories.svg`).
+pub(crate) struct LearnedUnit {
+    pub file: RuleSetFile,
+    pub text: String,
+    pub trajectory: Trajectory,
+}
+
+/// Read a complete learning unit from `dir`; `None` if its files do not read back (the
+/// unit is then redone).
+pub(crate) fn load_learned(dir: &Path, episode: usize) -> Option<LearnedUnit> {
+    let rules = dir.join("rules.json");
+    let text = std::fs::read_to_string(&rules).ok()?;
+    let file = RuleSetFile::from_json(&text, &rules).ok()?;
+    let mut reader = csv::Reader::from_path(dir.join("steps.csv")).ok()?;
+    let mut steps = Vec::new();
+    for row in reader.deserialize::<StepRecord>() {
+        let s = row.ok()?;
+        if s.episode == episode {
+            steps.push(s);
+        }
+    }
+    let trajectory = Trajectory {
+        label: format!("seed {}", file.seed),
+        points: path(file.params.task.start_pose(), &steps),
+    };
+    Some(LearnedUnit {
+        file,
+        text,
+        trajectory,
+    })
+}
+
+/// Read the vetting reports `names` of a complete unit in `dir`, as transfers of `seeds`.
+pub(crate) fn load_transfers(
+    dir: &Path,
+    names_and_seeds: &[(String, u64)],
+) -> Option<Vec<Transfer>> {
+    names_and_seeds
+        .iter()
+        .map(|(name, seed)| {
+            let p: PathBuf = dir.join(name);
+            let text = std::fs::read_to_string(&p).ok()?;
+            let report = VetReport::from_json(&text, &p).ok()?;
+            Some(Transfer {
+                seed: *seed,
+                report,
+            })
+        })
+        .collect()
+}
