@@ -2,7 +2,7 @@
 //! flag reads the same everywhere), the value enums of `--turn`, `--body` and
 //! `--placement`, the long help of `--set`, and the stop flag of SIGINT and SIGTERM.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
@@ -12,6 +12,7 @@ use clap::Args;
 use gaitlab_boat::TurnConvention;
 use gaitlab_core::execution::{Controller, Execution};
 use gaitlab_lab::crosscheck::Placement;
+use gaitlab_lab::units;
 use gaitlab_physics::overrides;
 
 /// `--quiet` of the commands with a progress bar.
@@ -128,6 +129,19 @@ pub fn set_help_with(intro: &str) -> String {
         s.push_str(&format!("\n  {name:<10} {meaning}"));
     }
     s
+}
+
+/// Make a command's output directory ready (`units::prepare_dir`: new, empty, or holding
+/// a complete earlier gaitlab output, which is replaced; anything else refused).
+pub fn prepare_out(dir: &Path) -> Result<()> {
+    Ok(units::prepare_dir(dir)?)
+}
+
+/// Mark a command's outputs in `dir` complete, last: its flags are what they were made
+/// from.
+pub fn mark_out(dir: &Path, what: &str, flags: &impl std::fmt::Debug) -> Result<()> {
+    let inputs = units::inputs_hash(&[what.as_bytes(), format!("{flags:?}").as_bytes()]);
+    Ok(units::mark(dir, what, &inputs)?)
 }
 
 /// A flag set by SIGINT or SIGTERM, for a command that stops gracefully: it stops at its

@@ -6,7 +6,7 @@ use std::time::Instant;
 use anyhow::Result;
 use clap::Args;
 
-use super::common::QuietArgs;
+use super::common::{mark_out, prepare_out, QuietArgs};
 use super::progress::{progress, Ticker};
 use gaitlab_lab::convergence::{self, StudyFile, StudyProgress};
 
@@ -36,6 +36,7 @@ pub fn run(a: ConvergeArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join("convergence"));
+    prepare_out(&out)?;
     let pb = progress(0, a.progress.quiet, "units");
     let ticker = Ticker::new(&pb);
     let started = Instant::now();
@@ -55,6 +56,7 @@ pub fn run(a: ConvergeArgs) -> Result<()> {
         },
     )?;
     pb.finish_and_clear();
+    mark_out(&out, "converge", &a)?;
     say!("{}", result.markdown().trim_end());
     say!(
         "\nWrote convergence.json, convergence.md and timing.csv to {} ({:.0} s)",

@@ -9,7 +9,7 @@ use anyhow::{bail, Result};
 use clap::Args;
 use indicatif::ProgressBar;
 
-use super::common::{set_help, PlacementArg, QuietArgs};
+use super::common::{mark_out, prepare_out, set_help, PlacementArg, QuietArgs};
 use super::progress::{progress, Ticker};
 use gaitlab_boat::BoatParams;
 use gaitlab_core::stability;
@@ -119,7 +119,14 @@ fn cross_check(a: &StabilityArgs) -> Result<()> {
         on_start: &on_start,
         on_command: &on_command,
     };
+    // The library's default directory, checked before the work.
+    let dir = a
+        .out
+        .clone()
+        .unwrap_or_else(|| std::path::Path::new("results").join("stability"));
+    prepare_out(&dir)?;
     let done = crosscheck::run_and_write(&request, &progress)?;
+    mark_out(&done.dir, "stability --physics", a)?;
     let seconds = bar.get().map_or(0.0, |(pb, _, started)| {
         pb.finish_and_clear();
         started.elapsed().as_secs_f64()

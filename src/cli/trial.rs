@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 
+use super::common::{mark_out, prepare_out};
 use gaitlab_lab::inputs;
 use gaitlab_lab::ruleset::RuleSetFile;
 use gaitlab_lab::trial;
@@ -38,6 +39,9 @@ pub fn run(a: TrialArgs) -> Result<()> {
     } else {
         Mode::Learning
     };
+    if let Some(dir) = &a.out {
+        prepare_out(dir)?;
+    }
     let seed = a.seed.unwrap_or(file.seed);
     let t = trial::run_boat_trial(&file, &robot, mode, seed);
     say!(
@@ -55,6 +59,7 @@ pub fn run(a: TrialArgs) -> Result<()> {
     );
     if let Some(dir) = &a.out {
         trial::write_trial(dir, &t, &file.params.task)?;
+        mark_out(dir, "trial", &a)?;
         say!("Outputs in {}", dir.display());
     }
     Ok(())

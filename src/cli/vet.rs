@@ -8,7 +8,7 @@ use std::time::Instant;
 use anyhow::{bail, Result};
 use clap::Args;
 
-use super::common::{set_help, QuietArgs};
+use super::common::{mark_out, prepare_out, set_help, QuietArgs};
 use super::progress::{progress, Ticker};
 use gaitlab_lab::calibration::params_file as boat_params;
 use gaitlab_lab::inputs;
@@ -96,6 +96,11 @@ pub fn run(a: VetArgs) -> Result<ExitCode> {
         stop_at_fall: a.stop_at_fall,
     };
     let total = (a.trials * file.params.task.max_steps) as u64;
+    let dir = a
+        .out
+        .clone()
+        .unwrap_or_else(|| a.rules.parent().unwrap_or(Path::new(".")).join("vet"));
+    prepare_out(&dir)?;
     let pb = progress(total, a.progress.quiet, "commands");
     pb.set_message(format!("vetting {}", a.rules.display()));
     let started = Instant::now();
@@ -114,11 +119,8 @@ pub fn run(a: VetArgs) -> Result<ExitCode> {
         &|| ticker.tick(),
     )?;
     pb.finish_and_clear();
-    let dir = a
-        .out
-        .clone()
-        .unwrap_or_else(|| a.rules.parent().unwrap_or(Path::new(".")).join("vet"));
     vetting::write_vetting(&dir, &v, &file.params.task)?;
+    mark_out(&dir, "vet", &a)?;
     say!("{}: {}", a.rules.display(), v.report.headline());
     if !v.report.verdict.passed {
         say!("  {}", v.report.verdict.reason);

@@ -168,8 +168,9 @@ pub fn remove_temps(root: &Path) -> Result<(), FileError> {
 
 /// Make `dir` ready for a command's outputs (one unit, e.g. `learn --out`): a missing or
 /// empty directory is used; one that holds exactly a complete earlier gaitlab output (its
-/// marker and the files it lists, perhaps temporary files) has those removed; anything
-/// else is refused and left as it is.
+/// marker and the files it lists, perhaps temporary files, and subdirectories that are
+/// complete outputs of their own, which stay) has those files removed; anything else is
+/// refused and left as it is.
 pub fn prepare_dir(dir: &Path) -> Result<(), DirError> {
     let Ok(entries) = std::fs::read_dir(dir) else {
         // Missing (or not readable: the first write names the problem).
@@ -179,6 +180,11 @@ pub fn prepare_dir(dir: &Path) -> Result<(), DirError> {
     for e in entries.flatten() {
         let name = e.file_name().to_string_lossy().into_owned();
         if e.path().is_dir() {
+            // Another output with its own marker (`vet/` beside a learned rule set) is
+            // its own unit: left as it is.
+            if e.path().join(MARKER).is_file() {
+                continue;
+            }
             return Err(DirError::Foreign {
                 dir: dir.to_path_buf(),
                 why: format!(
@@ -277,7 +283,17 @@ mod tests {
         assert!(e.contains("notes.txt"), "{e}");
         assert!(dir.join("rules.json").exists() && dir.join("notes.txt").exists());
         std::fs::remove_file(dir.join("notes.txt")).unwrap();
+        // A subdirectory that is an output of its own stays; any other is refused.
+        files::write_atomic(&dir.join("vet/vetting.json"), b"{}").unwrap();
+        mark(&dir.join("vet"), "vet", "h").unwrap();
         prepare_dir(&dir).unwrap();
-        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
+        let left: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(left, vec![std::ffi::OsString::from("vet")]);
+        std::fs::create_dir(dir.join("other")).unwrap();
+        let e = prepare_dir(&dir).unwrap_err().to_string();
+        assert!(e.contains("other/"), "{e}");
     }
 }
