@@ -1,5 +1,5 @@
-//! Interruption, resume and output directories from the command line (docs/decisions.md,
-//! "Interruption, resume and output directories"): SIGINT and SIGTERM are named and exit
+//! Interruption, resume and output directories from the command line (docs/decisions.md
+//! §10): SIGINT and SIGTERM are named and exit
 //! 130 and 143; an experiment killed at any point and resumed writes the bytes of an
 //! uninterrupted run; a non-empty --out is refused unless resumed (experiment) or
 //! holding a complete earlier output (learn).

@@ -1,4 +1,4 @@
-//! SIGINT and SIGTERM for every command (docs/decisions.md, "Interruption"): one handler,
+//! SIGINT and SIGTERM for every command (docs/decisions.md §10): one handler,
 //! installed by `main` before a command runs, that tells the two signals apart.
 //!
 //! A command that stops gracefully (deploy, virtual-robot) asks for [`stop_flag`]: the

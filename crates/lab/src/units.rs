@@ -1,5 +1,4 @@
-//! Units of work and their completeness markers (docs/decisions.md, "Interruption,
-//! resume and output directories"). A unit (one learning run, one rule set's vetting, the
+//! Units of work and their completeness markers (docs/decisions.md §10). A unit (one learning run, one rule set's vetting, the
 //! sweep's vettings at one value, the family's on one robot, the outputs of `learn`,
 //! `vet`, `trial`...) writes its files into its own directory, then `complete.json`
 //! last, atomically: what the unit was computed from (`inputs_sha256`) and the SHA-256 of

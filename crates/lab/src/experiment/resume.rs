@@ -1,5 +1,4 @@
-//! An experiment's output directory and resuming it (docs/decisions.md, "Interruption,
-//! resume and output directories"). The directory records which experiment it holds
+//! An experiment's output directory and resuming it (docs/decisions.md §10). The directory records which experiment it holds
 //! (`gaitlab-run.json`: the hash of the experiment as run, flags applied, and of its
 //! URDF); every unit (a seed's learning, its vetting, the sweep at one value, the family
 //! on one robot) is marked complete by `units`. A run into a directory that holds an
