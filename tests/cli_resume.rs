@@ -140,6 +140,36 @@ fn an_experiment_killed_at_any_point_and_resumed_writes_the_clean_runs_bytes() {
 }
 
 #[test]
+fn a_comparison_stopped_by_sigterm_and_resumed_writes_the_clean_runs_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    let arms = "name = \"arms\"\nseeds = [1, 2]\nepisodes = 4\n\n[task]\nmax_steps = 12\n\n\
+[family]\nrobots = 1\nseed = 3\n\n[family.set]\nfriction = [0.5, 1.1]\n\n\
+[[arm]]\nname = \"a1\"\n\n[[arm]]\nname = \"a2\"\nepisodes = 5\n";
+    let f = write(dir.path(), "arms.toml", arms);
+    let clean = dir.path().join("clean");
+    let started = Instant::now();
+    let o = gaitlab(&["experiment", s(&f), "--out", s(&clean), "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = dir.path().join("stopped");
+    let child = spawn(&["experiment", s(&f), "--out", s(&out), "--quiet"]);
+    std::thread::sleep(kill_delay(started.elapsed(), "SIGTERM"));
+    signal(&child, "TERM");
+    let o = child.wait_with_output().unwrap();
+    assert!(
+        matches!(o.status.code(), Some(0 | 143) | None),
+        "{}",
+        stderr(&o)
+    );
+    let o = gaitlab(&["experiment", s(&f), "--out", s(&out), "--quiet", "--resume"]);
+    assert!(o.status.success(), "resume failed: {}", stderr(&o));
+    // timing.csv is wall-clock time, the one output that is not reproducible.
+    for d in [&clean, &out] {
+        std::fs::remove_file(d.join("timing.csv")).unwrap();
+    }
+    assert_same_tree(&clean, &out);
+}
+
+#[test]
 fn resuming_a_complete_run_rewrites_the_same_bytes_and_a_changed_one_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let f = write(dir.path(), "small.toml", SMALL);
@@ -307,4 +337,26 @@ fn learn_replaces_a_complete_earlier_output_and_refuses_anything_else() {
     std::fs::remove_file(out.join("notes.txt")).unwrap();
     std::fs::remove_file(out.join("complete.json")).unwrap();
     assert_error(&learn("3"), &[s(&out), "complete.json"]);
+}
+
+#[test]
+fn a_graceful_command_stops_at_its_safe_point_then_names_the_signal() {
+    use std::io::{BufRead, BufReader};
+    for (sig, code) in [("INT", 130), ("TERM", 143)] {
+        let mut child = spawn(&["virtual-robot"]);
+        // It prints its port once it answers: the handler is installed by then.
+        let mut line = String::new();
+        BufReader::new(child.stdout.take().unwrap())
+            .read_line(&mut line)
+            .unwrap();
+        signal(&child, sig);
+        let o = child.wait_with_output().unwrap();
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(code), "{e}");
+        assert_eq!(
+            e.lines().last(),
+            Some(format!("gaitlab: interrupted by SIG{sig}").as_str()),
+            "{e}"
+        );
+    }
 }

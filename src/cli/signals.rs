@@ -9,6 +9,7 @@
 //! experiment marks each unit complete only after all its files are written. A second
 //! signal always exits at once.
 
+use std::io::IsTerminal;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
 use std::sync::{Arc, Mutex};
@@ -43,7 +44,13 @@ pub fn install() -> Result<()> {
                 match graceful {
                     Some(flag) if first => flag.store(true, Ordering::SeqCst),
                     _ => {
-                        eprintln!("\n{}", message(sig));
+                        // Below a progress bar's line, on a terminal.
+                        let gap = if std::io::stderr().is_terminal() {
+                            "\n"
+                        } else {
+                            ""
+                        };
+                        eprintln!("{gap}{}", message(sig));
                         std::process::exit(exit_status(sig));
                     }
                 }
