@@ -7,6 +7,7 @@ use clap::Args;
 
 use super::common::ControllerArgs;
 use super::progress::progress;
+use super::signals;
 use gaitlab_lab::calibration::params_file as boat_params;
 use gaitlab_lab::experiment::ExperimentFile;
 use gaitlab_lab::learning::learn;
@@ -69,6 +70,13 @@ pub fn run(a: LearnArgs) -> Result<()> {
     let (robot, label) = exp.robot()?;
     // Before the learning, so that a refused --out costs nothing.
     units::prepare_dir(&a.out)?;
+    let dir = a.out.clone();
+    signals::on_interrupt(move || {
+        format!(
+            "no complete output in {} (it has no complete.json)",
+            dir.display()
+        )
+    });
     let pb = progress(episodes as u64, false, "episodes");
     pb.set_message(format!("seed {seed}"));
     let run = learn(&robot, &exp.learning_params(), seed, episodes, &mut |_| {
