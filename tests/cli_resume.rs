@@ -279,6 +279,10 @@ fn an_interrupted_learn_leaves_no_output_that_looks_complete() {
     let dir = tempfile::tempdir().unwrap();
     for (sig, code) in [("INT", 130), ("TERM", 143)] {
         let out = dir.path().join(format!("learn-{sig}"));
+        // A long run within the bound on the steps one run keeps (episodes × max_steps,
+        // docs/limits.md).
+        let exp = dir.path().join("long.toml");
+        std::fs::write(&exp, "name = \"long\"\n[task]\nmax_steps = 100\n").unwrap();
         // learn writes nothing until it has learned: wait for the process instead.
         let child = spawn(&[
             "learn",
@@ -286,6 +290,8 @@ fn an_interrupted_learn_leaves_no_output_that_looks_complete() {
             "1",
             "--episodes",
             "100000",
+            "--experiment",
+            s(&exp),
             "--out",
             s(&out),
         ]);

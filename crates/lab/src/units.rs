@@ -67,7 +67,7 @@ pub fn is_temp(name: &str) -> bool {
 fn unit_files(dir: &Path) -> Result<Vec<String>, FileError> {
     let err = |source| FileError::Read {
         path: dir.to_path_buf(),
-        source,
+        error: source,
     };
     let mut names = Vec::new();
     for e in std::fs::read_dir(dir).map_err(err)? {
@@ -86,7 +86,7 @@ fn file_hash(path: &Path) -> Result<String, FileError> {
         .map(|b| sha256_hex(&b))
         .map_err(|source| FileError::Read {
             path: path.to_path_buf(),
-            source,
+            error: source,
         })
 }
 
@@ -147,7 +147,7 @@ pub fn count_markers(root: &Path) -> usize {
 pub fn remove_temps(root: &Path) -> Result<(), FileError> {
     let err = |path: &Path, source| FileError::Write {
         path: path.to_path_buf(),
-        source,
+        error: source,
     };
     let Ok(entries) = std::fs::read_dir(root) else {
         return Ok(());
@@ -217,7 +217,10 @@ pub fn prepare_dir(dir: &Path) -> Result<(), DirError> {
         std::iter::once(MARKER).chain(names.iter().map(String::as_str).filter(|n| *n != MARKER))
     {
         let p = dir.join(name);
-        std::fs::remove_file(&p).map_err(|source| FileError::Write { path: p, source })?;
+        std::fs::remove_file(&p).map_err(|source| FileError::Write {
+            path: p,
+            error: source,
+        })?;
     }
     Ok(())
 }

@@ -112,7 +112,7 @@ impl RunLog {
     pub fn create(path: &Path) -> Result<Self, FileError> {
         let err = |source| FileError::Write {
             path: path.to_path_buf(),
-            source,
+            error: source,
         };
         let file = std::fs::File::create_new(path).map_err(err)?;
         let mut log = RunLog {
@@ -130,7 +130,7 @@ impl RunLog {
             let row = LogRow::new(self.rows, &cycles[self.rows]);
             let line = row_line(&row).map_err(|source| FileError::Write {
                 path: self.path.clone(),
-                source,
+                error: source,
             })?;
             self.line(line)?;
             self.rows += 1;
@@ -141,7 +141,7 @@ impl RunLog {
     fn line(&mut self, bytes: Vec<u8>) -> Result<(), FileError> {
         let err = |source| FileError::Write {
             path: self.path.clone(),
-            source,
+            error: source,
         };
         self.file.write_all(&bytes).map_err(err)?;
         self.file.flush().map_err(err)

@@ -87,7 +87,7 @@ pub fn prepare(out: &Path, exp: &ExperimentFile, resume: bool) -> Result<(), Exp
         Err(source) => {
             return Err(FileError::Read {
                 path: out.to_path_buf(),
-                source,
+                error: source,
             }
             .into())
         }
