@@ -26,6 +26,9 @@ pub const MAX_TRIALS: usize = 1_000;
 /// Seeds of one experiment (the paper's ten; the transfer study's 60).
 pub const MAX_SEEDS: usize = 10_000;
 
+/// Robots of a perturbed family (`[family] robots`; the studies use 6).
+pub const MAX_FAMILY_ROBOTS: usize = 10_000;
+
 /// Transitions or random moves of one calibration (240 by default).
 pub const MAX_TRANSITIONS: usize = 100_000;
 

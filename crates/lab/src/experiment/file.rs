@@ -316,6 +316,8 @@ impl ExperimentFile {
             }
         }
         if let Some(f) = &self.family {
+            // Bounded here, before the family is drawn (docs/limits.md).
+            limits::check_count("family.robots", f.robots, limits::MAX_FAMILY_ROBOTS)?;
             f.validate()?;
         }
         self.calibration.validate()?;
@@ -469,6 +471,10 @@ mod tests {
             (
                 "fine_tune_episodes = 1000000000000\n",
                 "fine_tune_episodes is",
+            ),
+            (
+                "[family]\nrobots = 100000000000\nseed = 1\n[family.set]\nfriction = [0.5, 1.0]\n",
+                "family.robots is 100000000000, above the limit of 10000",
             ),
         ] {
             let e = ExperimentFile::from_toml(text, Path::new("e.toml"))
