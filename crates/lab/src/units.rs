@@ -108,7 +108,7 @@ pub fn mark(dir: &Path, unit: &str, inputs_sha256: &str) -> Result<(), FileError
 }
 
 fn read_marker(dir: &Path) -> Option<Marker> {
-    let text = std::fs::read_to_string(dir.join(MARKER)).ok()?;
+    let text = files::read_to_string(&dir.join(MARKER)).ok()?;
     let m: Marker = serde_json::from_str(&text).ok()?;
     (m.schema == SCHEMA).then_some(m)
 }

@@ -93,7 +93,7 @@ pub fn prepare(out: &Path, exp: &ExperimentFile, resume: bool) -> Result<(), Exp
         }
     };
     if !empty {
-        let found = std::fs::read_to_string(out.join(RUN_RECORD))
+        let found = files::read_to_string(&out.join(RUN_RECORD))
             .ok()
             .and_then(|t| serde_json::from_str::<RunRecord>(&t).ok())
             .filter(|r| r.schema == SCHEMA);
@@ -141,7 +141,7 @@ pub(crate) struct LearnedUnit {
 /// unit is then redone).
 pub(crate) fn load_learned(dir: &Path, episode: usize) -> Option<LearnedUnit> {
     let rules = dir.join("rules.json");
-    let text = std::fs::read_to_string(&rules).ok()?;
+    let text = files::read_to_string(&rules).ok()?;
     let file = RuleSetFile::from_json(&text, &rules).ok()?;
     let mut reader = csv::Reader::from_path(dir.join("steps.csv")).ok()?;
     let mut steps = Vec::new();
@@ -171,7 +171,7 @@ pub(crate) fn load_transfers(
         .iter()
         .map(|(name, seed)| {
             let p: PathBuf = dir.join(name);
-            let text = std::fs::read_to_string(&p).ok()?;
+            let text = files::read_to_string(&p).ok()?;
             let report = VetReport::from_json(&text, &p).ok()?;
             Some(Transfer {
                 seed: *seed,
