@@ -17,7 +17,8 @@
 //!   MuJoCo treats exactly as one rigid part (the rapier model lumps those links into their
 //!   parent instead: the same rigid body). Masses and inertias come from `<inertial>` only
 //!   (`inertiafromgeom="false"`). Collision geometry: box, sphere, cylinder and capsule;
-//!   meshes give no geom, as they give no collider in the rapier model. Robot geoms
+//!   a collision mesh is refused by the URDF check before the export, as by every
+//!   physics command (docs/limits.md). Robot geoms
 //!   collide with the ground only (`contype`/`conaffinity`), as the rapier model disables
 //!   the robot's self-contacts.
 //! - one `<general>` actuator per actuated joint, in sensor order (per leg β then α, legs
@@ -347,6 +348,8 @@ impl Writer<'_> {
                 Geometry::Capsule { radius, length } => {
                     ("capsule", format!("{radius} {}", length / 2.0))
                 }
+                // Refused by the URDF check before the export (docs/limits.md); should a
+                // mesh get here, it is named in a comment rather than given a geom.
                 Geometry::Mesh { filename, .. } => {
                     let text = comment_safe(&format!(
                         " collision mesh {filename} skipped: the rapier model has no mesh loader "

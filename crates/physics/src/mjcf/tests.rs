@@ -317,9 +317,21 @@ fn with_extra_part(kind: &str, collision: &str) -> String {
 }
 
 #[test]
-fn parts_beyond_the_legs_keep_their_joint_and_a_mesh_gives_no_geom() {
+fn parts_beyond_the_legs_keep_their_joint_and_a_collision_mesh_is_refused() {
     let mesh = r#"<collision><geometry><mesh filename="cam.stl"/></geometry></collision>"#;
-    let urdf = with_extra_part("continuous", mesh);
+    let e = to_mjcf(
+        &with_extra_part("continuous", mesh),
+        "cam.urdf",
+        &Overrides::default(),
+        PhysicsParams::default(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.starts_with("cam.urdf: link `camera`: <collision> 0 is a <mesh> (cam.stl)"),
+        "{e}"
+    );
+    let urdf = with_extra_part("continuous", "");
     let xml = to_mjcf(
         &urdf,
         "cam.urdf",
@@ -327,7 +339,7 @@ fn parts_beyond_the_legs_keep_their_joint_and_a_mesh_gives_no_geom() {
         PhysicsParams::default(),
     )
     .unwrap();
-    let (doc, comments) = parse(&xml);
+    let (doc, _) = parse(&xml);
     let joint = doc
         .find("joint")
         .into_iter()
@@ -337,7 +349,6 @@ fn parts_beyond_the_legs_keep_their_joint_and_a_mesh_gives_no_geom() {
         (joint.get("type"), joint.get("limited")),
         ("hinge", "false")
     );
-    assert!(comments.iter().any(|c| c.contains("cam.stl skipped")));
     let camera = doc
         .find("body")
         .into_iter()
