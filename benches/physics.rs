@@ -17,7 +17,7 @@
 //!   with the current code). Printed: seed, simulated time and falls of each trial.
 //! - `vet/all_10_rule_sets`: the vetting part of `gaitlab experiment
 //!   experiments/paper.toml`: the 10 rule sets of seeds 1..=10 (learned in setup) vetted
-//!   with `parallel::parallel_map`, default vet settings, no file output. Printed: how
+//!   in parallel (rayon, as the lab does), default vet settings, no file output. Printed: how
 //!   many passed, and the wall time of one run outside the measured loop.
 
 use std::hint::black_box;
@@ -27,6 +27,7 @@ use std::time::Instant;
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, SamplingMode, Throughput};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 
 use gaitlab_core::action::Command;
 use gaitlab_core::body::{Body, Pose};
@@ -34,7 +35,6 @@ use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_lab::experiment::{learn_all, ExperimentFile};
 use gaitlab_lab::learning::LearningRun;
-use gaitlab_lab::parallel::parallel_map;
 use gaitlab_lab::ruleset::RuleSetFile;
 use gaitlab_lab::vetting::{vet, PhysicsTarget, VetSettings, Vetting};
 use gaitlab_lcs::episode::Mode;
@@ -214,9 +214,10 @@ fn vetting(c: &mut Criterion) {
 
     let settings = VetSettings::default();
     let vet_all = || {
-        parallel_map(&rule_sets, &|rs: &(RuleSetFile, String)| {
-            vet_one(rs, &target, &settings)
-        })
+        rule_sets
+            .par_iter()
+            .map(|rs| vet_one(rs, &target, &settings))
+            .collect::<Vec<_>>()
     };
     // One timed run outside criterion: at the converged step a sample takes minutes, so
     // `cargo bench --bench physics -- 'physics/|trial_500'` skips the measured loop and

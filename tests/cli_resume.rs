@@ -7,7 +7,6 @@
 mod common;
 use common::*;
 
-use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
@@ -34,33 +33,6 @@ fn signal(child: &Child, name: &str) {
         .expect("kill runs")
         .success();
     assert!(ok, "kill -{name} failed");
-}
-
-/// Every file under `root` (relative path) with its bytes.
-fn tree(root: &Path) -> BTreeMap<String, Vec<u8>> {
-    fn walk(root: &Path, dir: &Path, out: &mut BTreeMap<String, Vec<u8>>) {
-        for e in std::fs::read_dir(dir).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                walk(root, &p, out);
-            } else {
-                let rel = p.strip_prefix(root).unwrap().to_string_lossy().into_owned();
-                out.insert(rel, std::fs::read(&p).unwrap());
-            }
-        }
-    }
-    let mut out = BTreeMap::new();
-    walk(root, root, &mut out);
-    out
-}
-
-fn assert_same_tree(clean: &Path, resumed: &Path) {
-    let (a, b) = (tree(clean), tree(resumed));
-    let names = |t: &BTreeMap<String, Vec<u8>>| t.keys().cloned().collect::<Vec<_>>();
-    assert_eq!(names(&a), names(&b), "the resumed run has other files");
-    for (name, bytes) in &a {
-        assert!(b[name] == *bytes, "{name} differs from the clean run's");
-    }
 }
 
 /// Wait until `path` exists (the run has started), at most `limit`.

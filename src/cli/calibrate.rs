@@ -16,12 +16,14 @@ use gaitlab_lab::inputs;
 use gaitlab_lab::vetting::PhysicsTarget;
 use gaitlab_physics::overrides::Overrides;
 
-/// Fit the boat model's p, c_v and c_θ (q held: the scale gauge) to the physics model
-/// by least squares, from a designed set of leg transitions (the paper's Examples 1-4
-/// and every regime of eq 18), each executed from a settled stance. Writes the
-/// parameter file (for `--boat-params`) with the residuals and every transition,
-/// calibration.csv and calibration.svg (predicted vs measured) beside it, and prints
-/// where the boat's linear form fits and where it fails.
+/// Fit the boat model's parameters to the physics model from a set of leg transitions.
+///
+/// Fits p, c_v and c_θ (q held: the scale gauge) to the physics model by least squares,
+/// from a designed set of leg transitions (the paper's Examples 1-4 and every regime of
+/// eq 18), each executed from a settled stance. Writes the parameter file (for
+/// `--boat-params`) with the residuals and every transition, calibration.csv and
+/// calibration.svg (predicted vs measured) beside it, and prints where the boat's
+/// linear form fits and where it fails.
 #[derive(Args, Debug)]
 pub struct CalibrateArgs {
     /// Robot description to measure [default: the embedded OCT1-b].

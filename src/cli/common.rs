@@ -15,10 +15,12 @@ use gaitlab_lab::crosscheck::Placement;
 use gaitlab_lab::units;
 use gaitlab_physics::overrides;
 
-/// `--quiet` of the commands with a progress bar.
+/// `--quiet` of the long commands (those with a progress bar): the same flag and help on
+/// each.
 #[derive(Args, Debug)]
 pub struct QuietArgs {
-    /// Hide the progress bar.
+    /// Hide the progress bar and the progress notes on stderr; the results on stdout,
+    /// warnings and errors are printed as always.
     #[arg(long)]
     pub quiet: bool,
 }

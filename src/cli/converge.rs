@@ -10,6 +10,8 @@ use super::common::{mark_out, prepare_out, QuietArgs};
 use super::progress::{progress, Ticker};
 use gaitlab_lab::convergence::{self, StudyFile, StudyProgress};
 
+/// Measure candidate physics settings against a finer reference: do the results hold?
+///
 /// Measure candidate physics settings (time step, solver iterations, PGS sweeps, joint
 /// formulation) against a finer reference: Example 1's sideways motion and rotation,
 /// verdicts of commands executed from standing, per-move motion on the calibration

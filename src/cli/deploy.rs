@@ -6,23 +6,25 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 
-use super::common::{stop_flag, HardwareArgs};
+use super::common::{stop_flag, HardwareArgs, QuietArgs};
 use gaitlab_lab::deploy::{self, DeployIo, DeployRequest};
 
-/// Run a vetted rule set on the servos over a serial port (or on the virtual robot's
-/// pseudo-terminal): refuses a rule set without a passing vetting report, or one whose
-/// rule set, URDF, parameters or controller changed since vetting, or whose report was
-/// not made the way deploy runs (frozen, no --set, the built-in physics); then re-runs
-/// the recorded vetting and refuses unless it reproduces the report bit for bit. All of
-/// this, the hardware map and the output directory (absent or empty) are checked before
-/// the port is opened. Every command is
-/// executed as the phases of the rule set's controller (params.controller: one
-/// goal-position write per phase); a controller with stroke_speed below 1 is refused,
-/// as the servo bus does not slow the stroke yet. There is no pose sensor: the rule set
-/// runs --commands commands, learning frozen. Writes run.csv as it runs (per command the
-/// phase targets sent and the measured angles and currents), then leg_angles.svg and
-/// deploy.json (with the controller) to --out. On every stop the torque is switched off
-/// and read back from every servo; servos that did not confirm are named.
+/// Run a vetted rule set on the servos, once its vetting is checked and reproduced.
+///
+/// Over a serial port (or on the virtual robot's pseudo-terminal), deploy refuses a
+/// rule set without a passing vetting report, or one whose rule set, URDF, parameters
+/// or controller changed since vetting, or whose report was not made the way deploy
+/// runs (frozen, no --set, the built-in physics); then re-runs the recorded vetting and
+/// refuses unless it reproduces the report bit for bit. All of this, the hardware map
+/// and the output directory (absent or empty) are checked before the port is opened.
+/// Every command is executed as the phases of the rule set's controller
+/// (params.controller: one goal-position write per phase); a controller with
+/// stroke_speed below 1 is refused, as the servo bus does not slow the stroke yet.
+/// There is no pose sensor: the rule set runs --commands commands, learning frozen.
+/// Writes run.csv as it runs (per command the phase targets sent and the measured
+/// angles and currents), then leg_angles.svg and deploy.json (with the controller) to
+/// --out. On every stop the torque is switched off and read back from every servo;
+/// servos that did not confirm are named.
 #[derive(Args, Debug)]
 pub struct DeployArgs {
     /// Rule set (rules.json).
@@ -55,6 +57,10 @@ pub struct DeployArgs {
     /// Seed of the classifier system's choices [default: the rule set's seed].
     #[arg(long)]
     pub seed: Option<u64>,
+    // --quiet hides the note that the vetting is being re-run; the --force-unvetted
+    // warning is always printed.
+    #[command(flatten)]
+    pub progress: QuietArgs,
 }
 
 pub fn run(a: DeployArgs) -> Result<()> {
@@ -69,10 +75,17 @@ pub fn run(a: DeployArgs) -> Result<()> {
         out: a.out.as_deref(),
         seed: a.seed,
     };
+    let quiet = a.progress.quiet;
+    // No bar over the re-run vetting: a dry run prints its packets to stdout right after
+    // it, and a bar on the terminal would interleave with them. The note says it runs.
     let io = DeployIo {
         stop: stop_flag()?,
         warn: &|warning| eprintln!("{warning}"),
-        note: &|note| eprintln!("{note}"),
+        note: &|note| {
+            if !quiet {
+                eprintln!("{note}");
+            }
+        },
         on_command: &|| {},
         packets: Box::new(std::io::stdout()),
     };

@@ -13,19 +13,21 @@ use super::common::{set_help, QuietArgs};
 use super::progress::{progress, style, Ticker};
 use super::signals;
 use gaitlab_lab::calibration::params_file as boat_params;
+use gaitlab_lab::experiment::resume::Entry;
 use gaitlab_lab::experiment::{self, ExperimentFile};
-use gaitlab_lab::experiment::{comparison, resume};
+use gaitlab_lab::experiment::{comparison, resume, Part, Shard};
 use gaitlab_physics::overrides::Overrides;
 
-/// Run an experiment file: one learning run per seed on the boat model (the paper: 10
-/// seeds x 90 episodes), then each learned rule set vetted on the physics model (the
-/// transfer table; paper: 7 of 10 ran the real robot), an optional sweep of one model
-/// parameter and an optional family of perturbed robots. Prints the table; writes
-/// summary.csv, summary.md, every run's outputs in seed-<n>/ and its vetting in
-/// seed-<n>/vet/. With [[arm]] tables (experiments/reality-gap.toml) it does all of
-/// this once per boat model, in <arm>/, and writes comparison.md, .csv and .svg. Each
-/// unit of work is marked complete (complete.json) once written: an interrupted run
-/// continues with --resume.
+/// Run an experiment file: learning per seed, vetting on physics, sweep, family, arms.
+///
+/// One learning run per seed on the boat model (the paper: 10 seeds x 90 episodes),
+/// then each learned rule set vetted on the physics model (the transfer table; paper: 7
+/// of 10 ran the real robot), an optional sweep of one model parameter and an optional
+/// family of perturbed robots. Prints the table; writes summary.csv, summary.md, every
+/// run's outputs in seed-<n>/ and its vetting in seed-<n>/vet/. With [[arm]] tables
+/// (experiments/reality-gap.toml) it does all of this once per boat model, in <arm>/,
+/// and writes comparison.md, .csv and .svg. Each unit of work is marked complete
+/// (complete.json) once written: an interrupted run continues with --resume.
 #[derive(Args, Debug)]
 pub struct ExperimentArgs {
     /// The experiment file, e.g. experiments/paper.toml.
@@ -52,8 +54,25 @@ pub struct ExperimentArgs {
     /// or both `1-3,9`. The outputs record them as the file's seeds would be.
     #[arg(long, value_name = "SEEDS", value_parser = parse_seeds)]
     pub seeds: Option<Seeds>,
+    /// Run only part K of N of the work (1 <= K <= N): the units numbered round-robin,
+    /// seeds' learning and vetting, then sweep values and family robots (docs/cluster.md),
+    /// into the same --out layout, which several shards may share; no table is written
+    /// (--merge writes them). Resumable: complete units are kept. A sweep or family unit
+    /// needs every seed learned: if other shards have not learned theirs yet, it is left
+    /// pending, and running the shard again afterwards does it.
+    #[arg(long, value_name = "K/N", value_parser = Shard::parse, conflicts_with_all = ["resume", "merge"])]
+    pub shard: Option<Shard>,
+    /// Write the tables and plots (summary, sweep, family, comparison) of a run whose
+    /// units the shards have all completed in --out, byte for byte those of the
+    /// unsharded run; refused, naming them, if any unit is not complete. Nothing is
+    /// learned or vetted.
+    #[arg(long, conflicts_with = "resume")]
+    pub merge: bool,
     #[command(flatten)]
     pub progress: QuietArgs,
+    /// `--slurm` and its flags (src/cli/slurm.rs).
+    #[command(flatten)]
+    pub slurm: super::slurm::SlurmArgs,
 }
 
 /// The seeds of `--seeds`, in the order given.
@@ -97,7 +116,12 @@ fn parse_seeds(text: &str) -> Result<Seeds, String> {
 /// The command line that continues this run: this one, with `--resume`.
 fn resume_command() -> String {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
-    if !args.iter().any(|a| a == "--resume") {
+    // A shard or a merge is resumed by running it again.
+    let again = ["--resume", "--merge"]
+        .iter()
+        .any(|f| args.iter().any(|a| a == f))
+        || args.iter().any(|a| a.starts_with("--shard"));
+    if !again {
         args.push("--resume".into());
     }
     let quoted: Vec<String> = args
@@ -116,6 +140,33 @@ fn resume_command() -> String {
     format!("gaitlab {}", quoted.join(" "))
 }
 
+/// The whole run's, or a part's, markdown table (`None` for a part).
+fn run_part(
+    exp: &ExperimentFile,
+    out: &Path,
+    progress: &experiment::Progress,
+    part: &mut Part,
+) -> Result<Option<String>> {
+    Ok(if exp.arms.is_empty() {
+        experiment::run_part(exp, out, progress, part)?.map(|r| r.markdown())
+    } else {
+        comparison::run_part(exp, out, progress, part)?.map(|c| c.markdown())
+    })
+}
+
+/// Unit directories relative to `out`, the first ten and a count of the rest.
+fn listed(out: &Path, dirs: &[PathBuf]) -> String {
+    let mut names: Vec<String> = dirs
+        .iter()
+        .take(10)
+        .map(|d| d.strip_prefix(out).unwrap_or(d).display().to_string())
+        .collect();
+    if dirs.len() > 10 {
+        names.push(format!("and {} more", dirs.len() - 10));
+    }
+    names.join(", ")
+}
+
 /// Most seeds one `--seeds` may name (each is a learning run and its vettings).
 const MAX_SEEDS: u64 = 10_000;
 
@@ -132,7 +183,15 @@ pub fn run(a: ExperimentArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| Path::new("results").join(&exp.name));
-    resume::prepare(&out, &exp, a.resume)?;
+    if a.slurm.slurm {
+        return super::slurm::run(&a, &exp, &out);
+    }
+    let entry = match (a.shard, a.merge) {
+        (Some(_), _) => Entry::Shard,
+        (None, true) => Entry::Merge,
+        (None, false) => Entry::Run { resume: a.resume },
+    };
+    resume::prepare(&out, &exp, entry)?;
     let units = resume::unit_count(&exp);
     let (dir, again) = (out.clone(), resume_command());
     signals::on_interrupt(move || {
@@ -151,17 +210,19 @@ pub fn run(a: ExperimentArgs) -> Result<()> {
     let started = Instant::now();
     // The phase of a comparison, so that the vetting message names its arm.
     let phase = Mutex::new(exp.name.clone());
+    let ticker = Ticker::new(&pb);
     let vet_start = |budget: u64| {
-        // Trials end at the goal, so the bar is an upper bound of the work left.
+        // Every vetting ticks trials × max_steps commands, those of a trial that ended
+        // early and those of a unit read back on --resume included, so the bar fills.
+        ticker.reset();
         pb.set_position(0);
         pb.set_length(budget);
         let what = phase.lock().map(|p| p.clone()).unwrap_or_default();
         pb.set_message(format!("{what}: vetting on physics"));
         pb.set_style(style(
-            "{msg} [{bar:40}] {pos}/{len} commands at most ({elapsed})",
+            "{msg} [{bar:40}] {pos}/{len} commands, trials × max_steps ({elapsed})",
         ));
     };
-    let ticker = Ticker::new(&pb);
     let on_arm = |arm: &str, units: u64| {
         // Each phase of a comparison (the calibration, then every arm's learning and
         // vetting) starts the bar over.
@@ -181,12 +242,48 @@ pub fn run(a: ExperimentArgs) -> Result<()> {
         on_vet_start: &vet_start,
         on_command: &|| ticker.tick(),
     };
-    let text = if exp.arms.is_empty() {
-        experiment::run(&exp, &out, &progress)?.markdown()
-    } else {
-        comparison::run(&exp, &out, &progress)?.markdown()
+    if a.merge {
+        pb.set_message(format!("{}: checking every unit is complete", exp.name));
+        let audit = &mut Part::audit();
+        run_part(&exp, &out, &progress, audit)?;
+        let missing = audit.missing();
+        if !missing.is_empty() {
+            pb.finish_and_clear();
+            anyhow::bail!(
+                "{}: {} of {units} units are not complete, nothing was merged: {}; run the shards that own them again (gaitlab experiment FILE --out DIR --shard K/N)",
+                out.display(),
+                missing.len(),
+                listed(&out, &missing)
+            );
+        }
+    }
+    let mut part = match a.shard {
+        Some(s) => Part::shard(s),
+        None => Part::whole(),
     };
+    let text = run_part(&exp, &out, &progress, &mut part)?;
+    if exp.vet.enabled {
+        ticker.finish();
+    }
     pb.finish_and_clear();
+    let Some(text) = text else {
+        let s = a.shard.expect("only a shard returns no table");
+        let pending = part.pending();
+        say!(
+            "shard {s} of {}: its units are complete in {} ({} of {units} units of the run complete)",
+            exp.name,
+            out.display(),
+            resume::complete_units(&out)
+        );
+        if !pending.is_empty() {
+            say!(
+                "{} of its units wait for other shards' rule sets: {}; run this shard again once every shard has learned",
+                pending.len(),
+                listed(&out, &pending)
+            );
+        }
+        return Ok(());
+    };
     say!("{}", text.trim_end());
     say!(
         "\nOutputs in {} ({:.2} s)",

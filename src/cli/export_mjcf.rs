@@ -10,13 +10,15 @@ use clap::Args;
 use super::common::set_help;
 use gaitlab_lab::mjcf_export::{self, MjcfRequest};
 
-/// Write the robot as MuJoCo MJCF: a free-floating body on a ground plane with the
-/// physics model's friction, the 16 servos as position actuators with the physics
-/// model's gains, the URDF's effort caps, joint limits, masses and inertias, and the
-/// --set values applied. The file's header comment records the URDF, the gaitlab
-/// version and the overrides, and says how to drive the servos and why MuJoCo needs a
-/// finer time step than the physics model's dt for them (docs/physics.md, "A second
-/// engine: MuJoCo"). The project's own physics stays rapier.
+/// Write the robot as MuJoCo MJCF, to check the physics model in a second engine.
+///
+/// The MJCF holds a free-floating body on a ground plane with the physics model's
+/// friction, the 16 servos as position actuators with the physics model's gains, the
+/// URDF's effort caps, joint limits, masses and inertias, and the --set values applied.
+/// The file's header comment records the URDF, the gaitlab version and the overrides,
+/// and says how to drive the servos and why MuJoCo needs a finer time step than the
+/// physics model's dt for them (docs/physics.md, "A second engine: MuJoCo"). The
+/// project's own physics stays rapier.
 #[derive(Args, Debug)]
 pub struct ExportMjcfArgs {
     /// Robot description [default: the embedded models/oct1b.urdf].

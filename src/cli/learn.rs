@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::{bail, Result};
 use clap::Args;
 
-use super::common::ControllerArgs;
+use super::common::{ControllerArgs, QuietArgs};
 use super::progress::progress;
 use super::signals;
 use gaitlab_lab::calibration::params_file as boat_params;
@@ -13,6 +13,8 @@ use gaitlab_lab::experiment::ExperimentFile;
 use gaitlab_lab::learning::learn;
 use gaitlab_lab::{outputs, units};
 
+/// Learn a rule set on the boat model from one seed: rules, logs and plots.
+///
 /// One learning run on the boat model: writes rules.json, history.csv, steps.csv and
 /// the plots (paper Figs 10-13) to the output directory, then complete.json (the outputs
 /// are complete only with it). A directory holding a complete earlier output of gaitlab
@@ -45,6 +47,8 @@ pub struct LearnArgs {
     /// `vet` and `deploy` then execute the commands the same way.
     #[command(flatten)]
     pub controller: ControllerArgs,
+    #[command(flatten)]
+    pub progress: QuietArgs,
 }
 
 pub fn run(a: LearnArgs) -> Result<()> {
@@ -79,7 +83,7 @@ pub fn run(a: LearnArgs) -> Result<()> {
             dir.display()
         )
     });
-    let pb = progress(episodes as u64, false, "episodes");
+    let pb = progress(episodes as u64, a.progress.quiet, "episodes");
     pb.set_message(format!("seed {seed}"));
     let run = learn(&robot, &exp.learning_params(), seed, episodes, &mut |_| {
         pb.inc(1)

@@ -7,6 +7,8 @@ use std::process::ExitCode;
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 
+use jobs::WithJobs;
+
 /// Print a line to stdout; a closed pipe (`gaitlab stability | head -1`) is not an error.
 macro_rules! say {
     ($($t:tt)*) => {{
@@ -22,9 +24,12 @@ mod converge;
 mod deploy;
 mod experiment;
 mod export_mjcf;
+mod jobs;
 mod learn;
 mod progress;
+mod replay;
 pub mod signals;
+mod slurm;
 mod stability;
 mod trial;
 mod vet;
@@ -40,21 +45,25 @@ pub struct Cli {
     command: Cmd,
 }
 
-// The help of each command is the doc comment of its flags' struct, in its file.
+// The help of each command is the doc comment of its flags' struct, in its file. Its
+// first paragraph, one sentence under 100 characters, is the command's line in
+// `gaitlab --help`; the whole is `gaitlab CMD --help` (tests/cli_help.rs holds every
+// command to it).
 #[derive(Subcommand, Debug)]
 enum Cmd {
     Boat(boat::BoatArgs),
     Walk(walk::WalkArgs),
-    Stability(stability::StabilityArgs),
+    Stability(WithJobs<stability::StabilityArgs>),
     Learn(learn::LearnArgs),
     Trial(trial::TrialArgs),
-    Vet(vet::VetArgs),
+    Vet(WithJobs<vet::VetArgs>),
     VirtualRobot(virtual_robot::VirtualRobotArgs),
-    Deploy(deploy::DeployArgs),
-    Experiment(experiment::ExperimentArgs),
-    Calibrate(calibrate::CalibrateArgs),
-    Converge(converge::ConvergeArgs),
+    Deploy(WithJobs<deploy::DeployArgs>),
+    Experiment(WithJobs<experiment::ExperimentArgs>),
+    Calibrate(WithJobs<calibrate::CalibrateArgs>),
+    Converge(WithJobs<converge::ConvergeArgs>),
     ExportMjcf(export_mjcf::ExportMjcfArgs),
+    Replay(replay::ReplayArgs),
 }
 
 /// Run the command; its exit status when it ran (`vet` fails with 2, a command stopped
@@ -72,16 +81,35 @@ fn run_command(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Cmd::Boat(a) => boat::run(a)?,
         Cmd::Walk(a) => walk::run(a)?,
-        Cmd::Stability(a) => stability::run(a)?,
+        Cmd::Stability(a) => {
+            a.jobs.install()?;
+            stability::run(a.args)?;
+        }
         Cmd::Learn(a) => learn::run(a)?,
         Cmd::Trial(a) => trial::run(a)?,
-        Cmd::Vet(a) => return vet::run(a),
+        Cmd::Vet(a) => {
+            a.jobs.install()?;
+            return vet::run(a.args);
+        }
         Cmd::VirtualRobot(a) => virtual_robot::run(a)?,
-        Cmd::Deploy(a) => deploy::run(a)?,
-        Cmd::Experiment(a) => experiment::run(a)?,
-        Cmd::Calibrate(a) => calibrate::run(a)?,
-        Cmd::Converge(a) => converge::run(a)?,
+        Cmd::Deploy(a) => {
+            a.jobs.install()?;
+            deploy::run(a.args)?;
+        }
+        Cmd::Experiment(a) => {
+            a.jobs.install()?;
+            experiment::run(a.args)?;
+        }
+        Cmd::Calibrate(a) => {
+            a.jobs.install()?;
+            calibrate::run(a.args)?;
+        }
+        Cmd::Converge(a) => {
+            a.jobs.install()?;
+            converge::run(a.args)?;
+        }
         Cmd::ExportMjcf(a) => export_mjcf::run(a)?,
+        Cmd::Replay(a) => replay::run(a)?,
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -1,5 +1,6 @@
 //! Progress bars on stderr (indicatif): the bar of a command, its style, and the
-//! [`Ticker`] that many worker threads can tick cheaply.
+//! [`Ticker`] that many worker threads can tick cheaply. Every bar names what it counts
+//! (its unit), and `--quiet` hides it.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -50,5 +51,34 @@ impl Ticker {
         if n % 50 == 0 {
             self.pb.set_position(n);
         }
+    }
+
+    /// Moves the bar to the exact count: [`Ticker::tick`] moves it every 50 ticks only,
+    /// so without this a bar of 1 490 commands would end at 1 450.
+    pub fn finish(&self) {
+        self.pb.set_position(self.count.load(Ordering::Relaxed));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_ticker_moves_its_bar_every_50_and_finish_to_the_exact_count() {
+        // A hidden bar still keeps its position.
+        let pb = progress(120, true, "commands");
+        assert!(pb.is_hidden());
+        let t = Ticker::new(&pb);
+        for _ in 0..120 {
+            t.tick();
+        }
+        assert_eq!(pb.position(), 100);
+        t.finish();
+        assert_eq!(pb.position(), 120);
+        t.reset();
+        t.tick();
+        t.finish();
+        assert_eq!(pb.position(), 1);
     }
 }

@@ -12,8 +12,10 @@ use gaitlab_lab::ruleset::RuleSetFile;
 use gaitlab_lab::trial;
 use gaitlab_lcs::episode::Mode;
 
-/// Run a learned rule set on the boat model for one episode (the paper's trial motion,
-/// on the model it learned on): prints the outcome, writes the step log and plots.
+/// Run a learned rule set for one episode on the boat model it learned on.
+///
+/// The paper's trial motion, on the model the rule set learned on: prints the outcome,
+/// writes the step log and plots.
 #[derive(Args, Debug)]
 pub struct TrialArgs {
     /// Rule set written by `learn` or `experiment` (rules.json).

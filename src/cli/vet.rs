@@ -17,14 +17,17 @@ use gaitlab_lab::vetting::{self, PhysicsTarget, VetSettings};
 use gaitlab_lcs::episode::Mode;
 use gaitlab_physics::overrides::Overrides;
 
-/// Vet a learned rule set on the rapier3d physics model of OCT1-b (the paper's trial
-/// motion, with the physics model standing in for the robot): writes vetting.json
-/// (verdict, figures, SHA-256 of rule set, URDF and parameters), steps.csv,
-/// leg_angles.svg (Fig 15), gait.svg and trajectory.svg (Fig 14).
+/// Vet a learned rule set on the physics model: a verdict, its report and figures.
+///
+/// The paper's trial motion on the rapier3d physics model of OCT1-b, standing in for
+/// the robot: writes vetting.json (verdict, figures, SHA-256 of rule set, URDF and
+/// parameters), steps.csv, leg_angles.svg (Fig 15), gait.svg and trajectory.svg (Fig
+/// 14); with --replay also trace-<trial>.json and replay.html, the trials in 3D in the
+/// browser.
 ///
 /// Exit status: 0 when the rule set passes, 2 when it was vetted and failed, 1 on an
 /// error.
-#[derive(Args, Debug)]
+#[derive(Args)]
 pub struct VetArgs {
     /// Rule set written by `learn` or `experiment` (rules.json).
     #[arg(long, value_name = "FILE")]
@@ -48,6 +51,14 @@ pub struct VetArgs {
     /// a failed 500-command trial.
     #[arg(long = "stop-at-fall")]
     pub stop_at_fall: bool,
+    /// Record the trials for the 3D replay: frames within every move, written as
+    /// trace-<trial>.json beside vetting.json, and replay.html, a self-contained page
+    /// that plays them (docs/replay.md; `gaitlab replay` writes the page again).
+    #[arg(long)]
+    pub replay: bool,
+    /// With --replay: a frame every N physics steps (1..=10000).
+    #[arg(long = "frame-every", value_name = "N", default_value_t = vetting::settings::DEFAULT_FRAME_EVERY, requires = "replay")]
+    pub frame_every: usize,
     /// Seed of the trials' random streams [default: the rule set's seed].
     #[arg(long)]
     pub seed: Option<u64>,
@@ -68,8 +79,35 @@ pub struct VetArgs {
     pub progress: QuietArgs,
 }
 
+/// The flags as `complete.json` hashes them (`mark_out`): the replay flags only when
+/// `--replay` is given, so that a vetting without it is marked with the same hash as
+/// before they existed (the golden manifest, tests/golden.rs).
+impl std::fmt::Debug for VetArgs {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut d = f.debug_struct("VetArgs");
+        d.field("rules", &self.rules)
+            .field("urdf", &self.urdf)
+            .field("trials", &self.trials)
+            .field("out", &self.out)
+            .field("frozen", &self.frozen)
+            .field("stop_at_fall", &self.stop_at_fall);
+        if self.replay {
+            d.field("replay", &self.replay)
+                .field("frame_every", &self.frame_every);
+        }
+        d.field("seed", &self.seed)
+            .field("set", &self.set)
+            .field("physics", &self.physics)
+            .field("boat_params", &self.boat_params)
+            .field("progress", &self.progress)
+            .finish()
+    }
+}
+
 pub fn run(a: VetArgs) -> Result<ExitCode> {
     limits::check_count("--trials", a.trials, limits::MAX_TRIALS).map_err(anyhow::Error::msg)?;
+    limits::check_count("--frame-every", a.frame_every, limits::MAX_FRAME_EVERY)
+        .map_err(anyhow::Error::msg)?;
     let overrides = Overrides::parse(&a.set)?;
     let physics = inputs::load_physics(a.physics.as_deref())?;
     let (bytes, file) = inputs::read_rule_set(&a.rules)?;
@@ -93,6 +131,8 @@ pub fn run(a: VetArgs) -> Result<ExitCode> {
         },
         seed: a.seed,
         stop_at_fall: a.stop_at_fall,
+        replay: a.replay,
+        replay_frame_every: a.frame_every,
     };
     limits::check_total_steps("--trials", a.trials, file.params.task.max_steps)
         .map_err(anyhow::Error::msg)?;
@@ -103,7 +143,15 @@ pub fn run(a: VetArgs) -> Result<ExitCode> {
         .unwrap_or_else(|| a.rules.parent().unwrap_or(Path::new(".")).join("vet"));
     prepare_out(&dir)?;
     let pb = progress(total, a.progress.quiet, "commands");
-    pb.set_message(format!("vetting {}", a.rules.display()));
+    // What the bar counts: every trial's max_steps commands (a trial that ends early
+    // ticks the rest, so the bar fills).
+    pb.set_message(format!(
+        "vetting {}, {} trial{} × {} commands",
+        a.rules.display(),
+        a.trials,
+        if a.trials == 1 { "" } else { "s" },
+        file.params.task.max_steps
+    ));
     let started = Instant::now();
     let ticker = Ticker::new(&pb);
     let (boat, boat_source) = match &a.boat_params {
@@ -119,6 +167,7 @@ pub fn run(a: VetArgs) -> Result<ExitCode> {
         (&boat, &boat_source),
         &|| ticker.tick(),
     )?;
+    ticker.finish();
     pb.finish_and_clear();
     vetting::write_vetting(&dir, &v, &file.params.task)?;
     mark_out(&dir, "vet", &a)?;
@@ -131,9 +180,43 @@ pub fn run(a: VetArgs) -> Result<ExitCode> {
         dir.join("vetting.json").display(),
         started.elapsed().as_secs_f64()
     );
+    if a.replay {
+        say!(
+            "3D replay in {}",
+            dir.join(vetting::trace::REPLAY_PAGE).display()
+        );
+    }
     Ok(if v.report.verdict.passed {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(2)
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Flags {
+        #[command(flatten)]
+        vet: VetArgs,
+    }
+
+    /// `complete.json` of a vetting without --replay hashes the flags as they printed
+    /// before the replay flags existed; with it, they are part of the hash.
+    #[test]
+    fn the_replay_flags_are_hashed_only_when_given() {
+        let plain = Flags::parse_from(["vet", "--rules", "r.json", "--frozen"]).vet;
+        assert_eq!(
+            format!("{plain:?}"),
+            "VetArgs { rules: \"r.json\", urdf: None, trials: 1, out: None, frozen: true, \
+             stop_at_fall: false, seed: None, set: [], physics: None, boat_params: None, \
+             progress: QuietArgs { quiet: false } }"
+        );
+        let replay =
+            Flags::parse_from(["vet", "--rules", "r.json", "--replay", "--frame-every", "5"]).vet;
+        assert!(format!("{replay:?}").contains("replay: true, frame_every: 5, seed: None"));
+    }
 }

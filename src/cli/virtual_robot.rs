@@ -19,6 +19,8 @@ use gaitlab_physics::{PhysicsModel, PhysicsParams};
 use gaitlab_servo::virtual_robot::{self, Faults, Pty, ServeStats};
 use gaitlab_servo::virtual_servos::VirtualServos;
 
+/// Serve 16 simulated Dynamixel servos on a pseudo-terminal, to test deploy without hardware.
+///
 /// Answer as the 16 Dynamixel servos of a hardware map on a pseudo-terminal, their
 /// motion from a body model: prints the device path as the first line of stdout,
 /// then serves until interrupted (SIGINT or SIGTERM). The body simulates each move on

@@ -9,8 +9,10 @@ use clap::Args;
 use super::common::{set_help_with, BodyArg, TurnArg};
 use gaitlab_lab::walk::{self, WalkBody};
 
-/// Walk a hand-written command sequence open loop (no learning, no rule set) and print
-/// each step as CSV: how a gait tried on the boat fares on the physics model.
+/// Walk a hand-written command sequence open loop on the physics model or the boat.
+///
+/// No learning, no rule set: each step is printed as CSV, to see how a gait tried on
+/// the boat fares on the physics model.
 ///
 /// Prints `step,command,stable,fell,x,y,theta,roll,pitch,height,feet,margin,duration`,
 /// one row per command; row 0 is the starting configuration (the file's first command)

@@ -1,6 +1,7 @@
 //! Helpers shared by the tests that run the `gaitlab` binary (tests/cli*.rs).
 #![allow(dead_code)] // each test crate uses its own subset
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -39,5 +40,32 @@ pub fn assert_error(o: &Output, needles: &[&str]) {
     assert!(!e.contains("panicked"), "panic: {e}");
     for n in needles {
         assert!(e.contains(n), "stderr does not mention {n:?}: {e}");
+    }
+}
+
+/// Every file under `root` (relative path) with its bytes.
+pub fn tree(root: &Path) -> BTreeMap<String, Vec<u8>> {
+    fn walk(root: &Path, dir: &Path, out: &mut BTreeMap<String, Vec<u8>>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(root, &p, out);
+            } else {
+                let rel = p.strip_prefix(root).unwrap().to_string_lossy().into_owned();
+                out.insert(rel, std::fs::read(&p).unwrap());
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    walk(root, root, &mut out);
+    out
+}
+
+pub fn assert_same_tree(clean: &Path, resumed: &Path) {
+    let (a, b) = (tree(clean), tree(resumed));
+    let names = |t: &BTreeMap<String, Vec<u8>>| t.keys().cloned().collect::<Vec<_>>();
+    assert_eq!(names(&a), names(&b), "the resumed run has other files");
+    for (name, bytes) in &a {
+        assert!(b[name] == *bytes, "{name} differs from the clean run's");
     }
 }

@@ -61,6 +61,18 @@ pub fn path<'a>(start: Pose, steps: impl IntoIterator<Item = &'a StepRecord>) ->
         .collect()
 }
 
+/// Where the body fell among `steps` (metres): the pose after each step whose commanded
+/// configuration was not statically stable, the paper's fall (a vetting trial's `falls`
+/// counts the same steps). After such a step a body that knows its pose reports the
+/// stance it was set back into, which is where the trajectory plots mark the fall.
+pub fn falls<'a>(steps: impl IntoIterator<Item = &'a StepRecord>) -> Vec<(f64, f64)> {
+    steps
+        .into_iter()
+        .filter(|s| !s.stable)
+        .map(|s| (s.x, s.y))
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -89,5 +101,28 @@ mod tests {
             vec![(0.5, -0.25), (1.0, 2.0), (3.0, 4.0)]
         );
         assert_eq!(path(start, &[]), vec![(0.5, -0.25)]);
+    }
+
+    #[test]
+    fn falls_are_the_poses_of_the_unstable_steps() {
+        let step = |x: f64, stable: bool| StepRecord {
+            episode: 1,
+            step: 1,
+            command: "11111111".parse().unwrap(),
+            winner: 0,
+            x,
+            y: -x,
+            theta: 0.0,
+            payoff: 0.0,
+            stable,
+        };
+        let steps = [
+            step(1.0, true),
+            step(2.0, false),
+            step(3.0, true),
+            step(4.0, false),
+        ];
+        assert_eq!(falls(&steps), vec![(2.0, -2.0), (4.0, -4.0)]);
+        assert!(falls(&steps[..1]).is_empty());
     }
 }

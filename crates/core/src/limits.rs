@@ -23,6 +23,10 @@ pub const MAX_TOTAL_STEPS: usize = 10_000_000;
 /// Trials of one vetting (the paper runs each rule set once).
 pub const MAX_TRIALS: usize = 1_000;
 
+/// Physics steps between two frames of a replay trace (`vet --frame-every`,
+/// `[vet] replay_frame_every`; docs/replay.md).
+pub const MAX_FRAME_EVERY: usize = 10_000;
+
 /// Seeds of one experiment (the paper's ten; the transfer study's 60).
 pub const MAX_SEEDS: usize = 10_000;
 

@@ -46,6 +46,23 @@ pub fn support_margin(feet: &[(f64, f64)], com: (f64, f64)) -> Option<f64> {
     Some(if inside { edge_min } else { -nearest })
 }
 
+/// The support polygon of the feet in contact (x, y on the ground): their convex hull,
+/// counter-clockwise, without collinear or repeated points, the same hull the margin is
+/// measured against (docs/decisions.md §4). Fewer than three corners when the feet span
+/// no polygon (none, one, or all on one line: the end points). The 3D replay draws it
+/// (docs/replay.md).
+pub fn support_polygon(feet: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut p = feet.to_vec();
+    p.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    p.dedup();
+    // The monotone chain drops the last point of each chain, which leaves nothing of a
+    // single point.
+    if p.len() < 2 {
+        return p;
+    }
+    convex_hull(&p)
+}
+
 /// Convex hull, counter-clockwise, without collinear points (monotone chain).
 fn convex_hull(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
     let mut p = points.to_vec();
@@ -216,6 +233,39 @@ mod tests {
             None
         );
         assert!(!is_stable(None, 0.0));
+    }
+
+    #[test]
+    fn support_polygon_is_the_counter_clockwise_hull_without_inner_or_collinear_feet() {
+        // Square corners out of order, a foot inside, one on an edge, one repeated.
+        let feet = [
+            (1.0, 1.0),
+            (-1.0, -1.0),
+            (0.2, 0.1),
+            (1.0, 0.0),
+            (-1.0, 1.0),
+            (1.0, -1.0),
+            (1.0, 1.0),
+        ];
+        let hull = support_polygon(&feet);
+        assert_eq!(hull.len(), 4, "{hull:?}");
+        for c in SQUARE {
+            assert!(hull.contains(&c), "{hull:?} misses {c:?}");
+        }
+        // Counter-clockwise: positive signed area (shoelace).
+        let area: f64 = (0..hull.len())
+            .map(|i| {
+                let (a, b) = (hull[i], hull[(i + 1) % hull.len()]);
+                a.0 * b.1 - b.0 * a.1
+            })
+            .sum();
+        assert!((area / 2.0 - 4.0).abs() < 1e-12, "{area}");
+        // No polygon: nothing, one foot, or the end points of a line of feet.
+        assert!(support_polygon(&[]).is_empty());
+        assert_eq!(support_polygon(&[(0.5, 0.5)]), vec![(0.5, 0.5)]);
+        let line = support_polygon(&[(0.0, 0.0), (2.0, 0.0), (1.0, 0.0)]);
+        assert_eq!(line.len(), 2, "{line:?}");
+        assert!(line.contains(&(0.0, 0.0)) && line.contains(&(2.0, 0.0)));
     }
 
     #[test]

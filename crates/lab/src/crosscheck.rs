@@ -18,7 +18,6 @@ use serde::Serialize;
 use crate::files::{self, FileError, PlotWriteError};
 use crate::inputs::{self, InputError};
 use crate::outputs::{write_csv, write_json, OutputError};
-use crate::parallel::parallel_map;
 use crate::vetting::PhysicsTarget;
 use gaitlab_core::action::{Command, N_COMMANDS, N_LEGS};
 use gaitlab_core::body::{Body, Pose};
@@ -27,6 +26,7 @@ use gaitlab_core::stability::{command_margin, is_stable};
 use gaitlab_core::urdf::UrdfError;
 use gaitlab_physics::overrides::{OverrideError, Overrides};
 use gaitlab_physics::{PhysicsError, PhysicsModel, PhysicsParams};
+use rayon::prelude::*;
 
 /// How many example commands each tally keeps (enough for the docs).
 pub(crate) const MAX_EXAMPLES: usize = 20;
@@ -64,8 +64,9 @@ pub struct CrossCheckOptions {
     pub min_margin: f64,
     pub placement: Placement,
     /// Number of chunks the commands are split into, one physics model each; `None`:
-    /// `available_parallelism`. The result does not depend on it (every reset builds a
-    /// fresh world); it is here so that tests can show that.
+    /// the pool's thread count (docs/architecture.md, "The thread pool"). The result does
+    /// not depend on it (every reset builds a fresh world); it is here so that tests can
+    /// show that.
     pub chunks: Option<usize>,
 }
 
@@ -381,30 +382,29 @@ pub fn cross_check_with(
 ) -> Result<(CrossCheck, Vec<CrossCheckRow>), PhysicsError> {
     let chunks = options
         .chunks
-        .unwrap_or_else(|| {
-            std::thread::available_parallelism()
-                .map(|n| n.get())
-                .unwrap_or(1)
-        })
+        .unwrap_or_else(rayon::current_num_threads)
         .clamp(1, commands.len().max(1));
     let size = commands.len().div_ceil(chunks).max(1);
     let parts: Vec<&[Command]> = commands.chunks(size).collect();
-    let done = parallel_map(&parts, &|part: &&[Command]| {
-        // One model per chunk: building it parses the URDF, a reset only clones a world.
-        let mut model = make_model()?;
-        part.iter()
-            .map(|c| {
-                let physics = run_physics(&mut model, c, options.placement)?;
-                on_done();
-                Ok(CrossCheckRow::new(
-                    c,
-                    command_margin(robot, c),
-                    options.min_margin,
-                    physics,
-                ))
-            })
-            .collect::<Result<Vec<_>, PhysicsError>>()
-    });
+    let done: Vec<_> = parts
+        .par_iter()
+        .map(|part: &&[Command]| {
+            // One model per chunk: building it parses the URDF, a reset only clones a world.
+            let mut model = make_model()?;
+            part.iter()
+                .map(|c| {
+                    let physics = run_physics(&mut model, c, options.placement)?;
+                    on_done();
+                    Ok(CrossCheckRow::new(
+                        c,
+                        command_margin(robot, c),
+                        options.min_margin,
+                        physics,
+                    ))
+                })
+                .collect::<Result<Vec<_>, PhysicsError>>()
+        })
+        .collect();
     let mut rows = Vec::with_capacity(commands.len());
     for part in done {
         rows.extend(part?);

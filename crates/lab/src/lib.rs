@@ -15,7 +15,6 @@ pub mod inputs;
 pub mod learning;
 pub mod mjcf_export;
 pub mod outputs;
-pub mod parallel;
 pub mod provenance;
 pub mod ruleset;
 pub mod trial;

@@ -26,6 +26,8 @@ pub enum OutputError {
         path: PathBuf,
         source: serde_json::Error,
     },
+    #[error("cannot write the replay page {path}: {message}")]
+    Replay { path: PathBuf, message: String },
 }
 
 /// Write rows as CSV atomically.
@@ -66,6 +68,9 @@ pub fn episode_trajectory(run: &LearningRun, episode: usize) -> Trajectory {
             run.params.task.start_pose(),
             run.steps.iter().filter(|s| s.episode == episode),
         ),
+        // Falls are not marked here: a learning episode is exploration (episode 1 of
+        // the paper's run has 182 falls in 500 steps), a field of crosses hiding the path.
+        falls: Vec::new(),
     }
 }
 

@@ -11,7 +11,7 @@ use crate::files;
 use crate::outputs::{write_csv, OutputError};
 use crate::ruleset::RuleSetFile;
 use gaitlab_boat::BoatModel;
-use gaitlab_core::history::path;
+use gaitlab_core::history::{falls, path};
 use gaitlab_core::history::{EpisodeRecord, StepRecord};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::task::TaskParams;
@@ -71,6 +71,7 @@ pub fn write_trial(dir: &Path, trial: &Trial, task: &TaskParams) -> Result<(), O
             &[Trajectory {
                 label: "trial".into(),
                 points,
+                falls: falls(&trial.steps),
             }],
             (task.light_x, task.light_y),
             task.goal_radius,

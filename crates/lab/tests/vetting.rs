@@ -272,3 +272,55 @@ fn stopping_at_the_first_fall_keeps_the_verdict_and_ends_the_trial_there() {
     assert!(cut.report.parameters.stop_at_fall);
     assert_ne!(cut.report.parameters_sha256, full.report.parameters_sha256);
 }
+
+#[test]
+fn every_trial_ticks_max_steps_commands_even_when_it_stops_early() {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let (file, text) = learned(2, 20, 60);
+    let physics = PhysicsParams::default();
+    let overrides = Overrides::default();
+    let target = PhysicsTarget {
+        urdf_xml: OCT1B_URDF,
+        urdf_label: EMBEDDED_URDF_LABEL,
+        overrides: &overrides,
+        physics: &physics,
+    };
+    let s = VetSettings {
+        stop_at_fall: true,
+        ..settings(3, Mode::Learning)
+    };
+    let ticks = AtomicUsize::new(0);
+    let v = vet(&file, text.as_bytes(), "rules.json", &target, &s, &|| {
+        ticks.fetch_add(1, Ordering::Relaxed);
+    })
+    .unwrap();
+    // The progress budget is trials × max_steps; it is met exactly.
+    assert_eq!(ticks.load(Ordering::Relaxed), 3 * 60);
+    // And the test means something: a trial ended before its 60 commands.
+    let run: usize = v.report.trials.iter().map(|t| t.steps).sum();
+    assert!(run < 3 * 60, "no trial stopped early: {run} commands");
+}
+
+#[test]
+fn the_trajectory_plot_marks_every_fall() {
+    let (file, text) = learned(2, 20, 60);
+    let v = vet_with(
+        &file,
+        &text,
+        &Overrides::default(),
+        &settings(2, Mode::Learning),
+    )
+    .unwrap();
+    let falls: usize = v.report.trials.iter().map(|t| t.falls).sum();
+    assert!(falls > 0, "the test needs a trial that falls");
+    let dir = tempfile::tempdir().unwrap();
+    write_vetting(dir.path(), &v, &file.params.task).unwrap();
+    let svg = std::fs::read_to_string(dir.path().join("trajectory.svg")).unwrap();
+    assert!(svg.contains(">\nfall\n</text>"), "no legend entry \"fall\"");
+    // Each cross is two red strokes; one cross more is the legend's.
+    let red = svg
+        .split("<polyline ")
+        .filter(|e| e.contains("stroke=\"#C80000\"") && e.contains("stroke-width=\"2\""))
+        .count();
+    assert_eq!(red, 2 * (falls + 1));
+}

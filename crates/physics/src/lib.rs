@@ -5,7 +5,8 @@
 //! Modules: `params` (the settings), `overrides` (edits of the robot and the settings),
 //! `urdf_prep` (the URDF made ready for rapier), `world` (a
 //! fresh rapier world and the handles into it, in either joint formulation), `model` (the
-//! simulation and its `Body` implementation), `error`. No rapier type leaves the crate; the dependencies run one
+//! simulation and its `Body` implementation), `trace` (frames within moves and the
+//! links' geometry, for the 3D replay), `error`. No rapier type leaves the crate; the dependencies run one
 //! way: model -> world, urdf_prep, overrides -> params, error.
 
 pub mod error;
@@ -13,6 +14,7 @@ pub mod mjcf;
 pub mod model;
 pub mod overrides;
 pub mod params;
+pub mod trace;
 mod urdf_prep;
 mod world;
 
@@ -20,3 +22,4 @@ pub use error::PhysicsError;
 pub use model::{CommandOutcome, PhysicsModel};
 pub use overrides::{OverrideError, Overrides};
 pub use params::{JointModel, PhysicsParams};
+pub use trace::{Frame, LinkGeometry, LinkPose, PlacedShape, Shape};

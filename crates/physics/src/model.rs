@@ -29,13 +29,14 @@ use serde::Serialize;
 use crate::error::PhysicsError;
 use crate::overrides::Overrides;
 use crate::params::{JointModel, PhysicsParams};
+use crate::trace::{link_geometry, Frame, LinkGeometry, Recording};
 use crate::urdf_prep::{lump_fixed_leaves, parse_checked};
 use crate::world::{build_world, Layout, World};
 use gaitlab_core::action::{Command, N_JOINTS, N_LEGS};
 use gaitlab_core::body::{Body, Observation, Pose};
 use gaitlab_core::execution::Controller;
 use gaitlab_core::robot::RobotSpec;
-use gaitlab_core::stability::support_margin;
+use gaitlab_core::stability::{support_margin, support_polygon};
 
 /// OCT1-b on flat ground, simulated with rapier3d.
 pub struct PhysicsModel {
@@ -63,6 +64,12 @@ pub struct PhysicsModel {
     /// Falls from a freshly settled placement, by (placement, command): see
     /// [`Body::execute`].
     falls: HashMap<FallKey, Fall>,
+    /// Commands executed since the last reset (the frames' command index).
+    commands: usize,
+    /// What to draw each link with (the replay), in link order.
+    geometry: Vec<LinkGeometry>,
+    /// Frames being recorded, when [`record_frames`](Self::record_frames) asked for them.
+    recording: Option<Recording>,
 }
 
 /// A placement (command, pose bits) and the command executed from it.
@@ -75,6 +82,9 @@ struct Fall {
     observation: Observation,
     outcome: CommandOutcome,
     steps: u64,
+    /// The frames recorded from the command's start (empty when not recording), steps
+    /// counted from it.
+    frames: Vec<Frame>,
 }
 
 fn fall_key(placed: &(Command, Pose), command: &Command) -> FallKey {
@@ -167,6 +177,8 @@ impl PhysicsModel {
         // No mesh format is enabled in rapier3d-urdf: a <mesh> collision gives no collider
         // (OCT1-b has none), so the mesh directory is never read.
         let mut template = UrdfRobot::from_robot(&urdf, options, Path::new("."));
+        let link_indices: Vec<usize> = template.links.iter().map(|l| l.urdf_link_index).collect();
+        let geometry = link_geometry(&urdf, &link_indices);
         let layout = Layout::find(robot, &urdf, &mut template, &params, &label)?;
         // Every reset builds its world from this same template, so only this first build
         // can fail.
@@ -191,9 +203,43 @@ impl PhysicsModel {
             last: CommandOutcome::default(),
             placed: None,
             falls: HashMap::new(),
+            commands: 0,
+            geometry,
+            recording: None,
         };
         model.place(&Command::STANDING, Pose::default())?;
         Ok(model)
+    }
+
+    /// Record a [`Frame`] every `every` physics steps from now on (counted from the start
+    /// of each command and reset, plus the state each command ends in), or stop with
+    /// `None`. Off by default. Frames recorded so far are dropped; `every` of 0 is taken
+    /// as 1. See docs/replay.md.
+    pub fn record_frames(&mut self, every: Option<u64>) {
+        self.recording = every.map(Recording::new);
+        // Falls recorded without frames would replay without them; the outputs are the
+        // same bytes with or without the record (see `execute`).
+        self.falls.clear();
+    }
+
+    /// The frames recorded since [`record_frames`](Self::record_frames) or the last
+    /// call, oldest first.
+    pub fn take_frames(&mut self) -> Vec<Frame> {
+        self.recording
+            .as_mut()
+            .map(|r| std::mem::take(&mut r.frames))
+            .unwrap_or_default()
+    }
+
+    /// Index (into [`link_geometry`](Self::link_geometry)) of the link holding each
+    /// leg's foot sphere, leg order.
+    pub fn foot_links(&self) -> [usize; N_LEGS] {
+        self.layout.feet.map(|(link, _)| link)
+    }
+
+    /// What to draw each link with, in the order of [`Frame::links`].
+    pub fn link_geometry(&self) -> &[LinkGeometry] {
+        &self.geometry
     }
 
     /// The parameters in use.
@@ -336,6 +382,8 @@ impl PhysicsModel {
     /// enough for the contacts to take its weight (and for an unstable stance to start
     /// tipping) before the test.
     fn settle_at(&mut self, command: &Command, pose: Pose) -> Result<Observation, PhysicsError> {
+        // No frame of the placement itself: before its first step the world has no
+        // contacts and no mass properties yet (the centre of mass is NaN).
         self.place(command, pose)?;
         let hold = (self.params.min_settle_time / self.params.dt).ceil() as u64;
         self.run(
@@ -401,6 +449,72 @@ impl PhysicsModel {
     fn step_once(&mut self) {
         self.world.pw.step();
         self.steps += 1;
+        if self.recording.as_ref().is_some_and(|r| r.due(self.steps)) {
+            self.take_frame(true);
+        }
+    }
+
+    /// Record a frame of the present state, if recording. An end-of-command frame
+    /// (`always` false) is not taken twice at one step; a scheduled one always is.
+    fn take_frame(&mut self, always: bool) {
+        let Some(r) = &self.recording else { return };
+        if !always && r.has(self.steps) {
+            return;
+        }
+        let frame = self.frame(r.command);
+        if let Some(r) = self.recording.as_mut() {
+            r.frames.push(frame);
+        }
+    }
+
+    /// The present state as a [`Frame`].
+    fn frame(&self, command: Option<usize>) -> Frame {
+        let links = self
+            .world
+            .links
+            .iter()
+            .map(|h| {
+                let p = self.world.pw.bodies[*h].position();
+                let (t, q) = (p.translation, p.rotation);
+                [t.x, t.y, t.z, q.x, q.y, q.z, q.w]
+            })
+            .collect();
+        let contacts = self.foot_contacts();
+        let feet = self.feet_down(&contacts);
+        let com = self.com();
+        Frame {
+            step: self.steps,
+            time: self.sim_time(),
+            command,
+            links,
+            contacts,
+            com: [com.x, com.y],
+            support: support_polygon(&feet)
+                .into_iter()
+                .map(|(x, y)| [x as f32, y as f32])
+                .collect(),
+        }
+    }
+
+    /// Start the frames of a command (or, `None`, of a reset) at the present step.
+    fn begin_frames(&mut self, command: Option<usize>) {
+        let step = self.steps;
+        if let Some(r) = self.recording.as_mut() {
+            r.origin = step;
+            r.command = command;
+        }
+    }
+
+    /// The frames recorded since `from` (an index into the recording), for a fall record.
+    fn frames_since(&self, from: usize) -> Vec<Frame> {
+        self.recording
+            .as_ref()
+            .map(|r| r.frames[from.min(r.frames.len())..].to_vec())
+            .unwrap_or_default()
+    }
+
+    fn frame_count(&self) -> usize {
+        self.recording.as_ref().map_or(0, |r| r.frames.len())
     }
 
     /// Drive the motor targets toward `goal`, ramped from the present angles at the
@@ -490,6 +604,19 @@ impl PhysicsModel {
         *self.world.pw.bodies[self.world.links[self.layout.body_link]].position()
     }
 
+    /// The ground positions (x, y) of the feet in `contacts`, in leg order: the points
+    /// of the support polygon. The sphere's centre is above its contact point on flat
+    /// ground.
+    fn feet_down(&self, contacts: &[bool; N_LEGS]) -> Vec<(f64, f64)> {
+        (0..N_LEGS)
+            .filter(|&i| contacts[i])
+            .map(|i| {
+                let c = self.world.pw.colliders[self.world.feet[i]].translation();
+                (f64::from(c.x), f64::from(c.y))
+            })
+            .collect()
+    }
+
     fn com(&self) -> Vector {
         let mut mass = 0.0;
         let mut moment = Vector::ZERO;
@@ -526,14 +653,7 @@ impl PhysicsModel {
         let p = self.body_pose();
         let (yaw, _, _) = p.rotation.to_euler(EulerRot::ZYX);
         let contacts = self.foot_contacts();
-        let feet: Vec<(f64, f64)> = (0..N_LEGS)
-            .filter(|&i| contacts[i])
-            .map(|i| {
-                // The sphere's centre is above its contact point on flat ground.
-                let c = self.world.pw.colliders[self.world.feet[i]].translation();
-                (f64::from(c.x), f64::from(c.y))
-            })
-            .collect();
+        let feet = self.feet_down(&contacts);
         let com = self.com();
         let margin = if feet.len() >= 3 {
             support_margin(&feet, (f64::from(com.x), f64::from(com.y)))
@@ -560,7 +680,10 @@ impl Body for PhysicsModel {
 
     fn reset(&mut self, command: &Command, pose: Pose) -> Result<Observation, Self::Error> {
         self.steps = 0;
+        self.commands = 0;
+        self.begin_frames(None);
         let o = self.settle_at(command, pose)?;
+        self.take_frame(false);
         self.stance = (*command, o.pose.unwrap_or(pose));
         self.last = CommandOutcome::default();
         self.placed = Some((*command, pose));
@@ -588,20 +711,40 @@ impl Body for PhysicsModel {
         _rng: &mut dyn RngCore,
     ) -> Result<Observation, Self::Error> {
         let key = self.placed.map(|p| fall_key(&p, command));
-        if let Some(fall) = key.and_then(|k| self.falls.get(&k)) {
-            self.steps += fall.steps;
-            self.last = fall.outcome;
-            return Ok(fall.observation.clone());
-        }
+        let index = self.commands;
+        self.commands += 1;
+        self.begin_frames(Some(index));
         let t0 = self.steps;
+        if let Some(fall) = key.and_then(|k| self.falls.get(&k)) {
+            let (observation, outcome, steps) =
+                (fall.observation.clone(), fall.outcome, fall.steps);
+            if let Some(r) = self.recording.as_mut() {
+                // The recorded frames, moved to this command's steps.
+                r.frames.extend(fall.frames.iter().map(|f| {
+                    let step = t0 + f.step;
+                    Frame {
+                        step,
+                        time: step as f64 * self.params.dt,
+                        command: Some(index),
+                        ..f.clone()
+                    }
+                }));
+            }
+            self.steps += steps;
+            self.last = outcome;
+            return Ok(observation);
+        }
+        let f0 = self.frame_count();
         let o = self.move_to(command)?;
         if o.stable {
+            self.take_frame(false);
             self.stance = (*command, o.pose.unwrap_or_default());
             self.placed = None;
             return Ok(o);
         }
         let (before, at) = self.stance;
         let back = self.settle_at(&before, at)?;
+        self.take_frame(false);
         self.placed = Some((before, at));
         let observation = Observation {
             stable: false,
@@ -609,10 +752,19 @@ impl Body for PhysicsModel {
             ..back
         };
         if let Some(k) = key {
+            let frames = self
+                .frames_since(f0)
+                .into_iter()
+                .map(|f| Frame {
+                    step: f.step - t0,
+                    ..f
+                })
+                .collect();
             let fall = Fall {
                 observation: observation.clone(),
                 outcome: self.last,
                 steps: self.steps - t0,
+                frames,
             };
             self.falls.insert(k, fall);
         }

@@ -85,6 +85,7 @@ mod tests {
         let still = Trajectory {
             label: "still".into(),
             points: vec![(0.0, 0.0); 5],
+            falls: Vec::new(),
         };
         let svg = trajectories("one", &[still], (0.0, 0.0), 0.0).unwrap();
         assert_svg(&svg, &["still"]);
@@ -100,6 +101,7 @@ mod tests {
             points: (0..50)
                 .map(|i| (0.01 * f64::from(i), (0.1 * f64::from(i)).sin()))
                 .collect(),
+            falls: Vec::new(),
         }];
         let sweep = [sweep_point(2.0, 6, 8), sweep_point(1.0, 3, 4)];
         let margins: Vec<(f64, f64)> = (0..200)

@@ -4,10 +4,10 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::parallel::parallel_map;
 use gaitlab_boat::{side_force, stroke_counts, BoatParams, SideCounts, TurnConvention};
 use gaitlab_core::action::Command;
 use gaitlab_core::execution::Execution;
+use rayon::prelude::*;
 
 use crate::calibration::measure::Measurement;
 
@@ -206,7 +206,10 @@ pub fn bootstrap(
                 .collect()
         })
         .collect();
-    let fits = parallel_map(&draws, &|d: &Vec<Sample>| fit(d, base.q, base.turn));
+    let fits: Vec<_> = draws
+        .par_iter()
+        .map(|d| fit(d, base.q, base.turn))
+        .collect();
     let mut p: Vec<f64> = fits.iter().map(|f| f.p).collect();
     let mut c_v: Vec<f64> = fits.iter().map(|f| f.c_v).collect();
     let mut c_theta: Vec<f64> = fits.iter().map(|f| f.c_theta).collect();

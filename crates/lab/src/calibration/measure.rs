@@ -1,11 +1,11 @@
 //! Measuring the designed transitions on the physics model, each from a settled stance,
 //! in the starting body frame.
 
-use crate::parallel::parallel_map;
 use crate::vetting::PhysicsTarget;
 use gaitlab_core::body::{Body, Pose};
 use gaitlab_core::execution::{Controller, Execution};
 use gaitlab_physics::PhysicsError;
+use rayon::prelude::*;
 
 use crate::calibration::design::Transition;
 
@@ -35,22 +35,24 @@ pub fn measure(
     on_done: &(dyn Fn() + Sync),
 ) -> Result<Vec<Measurement>, PhysicsError> {
     target.model()?; // a bad URDF or override fails before any thread starts
-    parallel_map(transitions, &|t: &Transition| {
-        let mut m = target.model()?.with_controller(controller.clone());
-        let start = m.reset(&t.from, Pose::default())?.pose.unwrap_or_default();
-        let o = m.move_to(&t.to)?;
-        let end = o.pose.unwrap_or_default();
-        on_done();
-        let d = start.displacement_to(&end);
-        Ok(Measurement {
-            transition: t.clone(),
-            dv_cm: d.forward_cm,
-            lateral_cm: d.lateral_cm,
-            dtheta_deg: d.rotation_deg,
-            fell: !o.stable || m.last_outcome().fell,
-            execution: controller.execution,
+    let runs: Vec<_> = transitions
+        .par_iter()
+        .map(|t: &Transition| {
+            let mut m = target.model()?.with_controller(controller.clone());
+            let start = m.reset(&t.from, Pose::default())?.pose.unwrap_or_default();
+            let o = m.move_to(&t.to)?;
+            let end = o.pose.unwrap_or_default();
+            on_done();
+            let d = start.displacement_to(&end);
+            Ok(Measurement {
+                transition: t.clone(),
+                dv_cm: d.forward_cm,
+                lateral_cm: d.lateral_cm,
+                dtheta_deg: d.rotation_deg,
+                fell: !o.stable || m.last_outcome().fell,
+                execution: controller.execution,
+            })
         })
-    })
-    .into_iter()
-    .collect()
+        .collect();
+    runs.into_iter().collect()
 }

@@ -9,7 +9,6 @@ use serde::Serialize;
 
 use crate::calibration::design::{design, DesignSettings};
 use crate::calibration::measure::measure;
-use crate::parallel::parallel_map;
 use crate::ruleset::RuleSetFile;
 use crate::vetting::{self, PhysicsTarget, VetError, VetSettings};
 use gaitlab_core::action::{Command, LegAction, N_LEGS};
@@ -18,6 +17,7 @@ use gaitlab_core::execution::Controller;
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_lcs::episode::Mode;
 use gaitlab_physics::PhysicsError;
+use rayon::prelude::*;
 
 /// Example 1 of the paper (every leg 1 → 2, from `11111111` to `22222222`) from a
 /// settled stance, in the starting body frame.
@@ -70,19 +70,22 @@ pub fn from_standing(
     on_done: &(dyn Fn() + Sync),
 ) -> Result<Standing, PhysicsError> {
     target.model()?;
-    let runs = parallel_map(commands, &|c: &Command| {
-        let t = Instant::now();
-        let mut m = target.model()?;
-        m.reset(&Command::STANDING, Pose::default())?;
-        let o = m.move_to(c)?;
-        on_done();
-        Ok::<_, PhysicsError>((
-            o.stable,
-            m.sim_time(),
-            m.steps_taken(),
-            t.elapsed().as_secs_f64(),
-        ))
-    });
+    let runs: Vec<_> = commands
+        .par_iter()
+        .map(|c: &Command| {
+            let t = Instant::now();
+            let mut m = target.model()?;
+            m.reset(&Command::STANDING, Pose::default())?;
+            let o = m.move_to(c)?;
+            on_done();
+            Ok::<_, PhysicsError>((
+                o.stable,
+                m.sim_time(),
+                m.steps_taken(),
+                t.elapsed().as_secs_f64(),
+            ))
+        })
+        .collect();
     let mut s = Standing {
         stable: Vec::with_capacity(commands.len()),
         simulated_s: 0.0,
@@ -144,25 +147,27 @@ pub fn vet_rule_sets(
         mode,
         ..VetSettings::default()
     };
-    parallel_map(rule_sets, &|(file, text): &(RuleSetFile, String)| {
-        let v = vetting::vet(
-            file,
-            text.as_bytes(),
-            &format!("seed-{}/rules.json", file.seed),
-            target,
-            &settings,
-            on_command,
-        )?;
-        let t = &v.report.trials[0];
-        Ok(RuleSetRun {
-            seed: file.seed,
-            passed: t.passed,
-            reached_goal: t.reached_goal,
-            falls: t.falls,
-            steps: t.steps,
-            simulated_s: t.simulated_time_s,
+    let runs: Vec<_> = rule_sets
+        .par_iter()
+        .map(|(file, text): &(RuleSetFile, String)| {
+            let v = vetting::vet(
+                file,
+                text.as_bytes(),
+                &format!("seed-{}/rules.json", file.seed),
+                target,
+                &settings,
+                on_command,
+            )?;
+            let t = &v.report.trials[0];
+            Ok(RuleSetRun {
+                seed: file.seed,
+                passed: t.passed,
+                reached_goal: t.reached_goal,
+                falls: t.falls,
+                steps: t.steps,
+                simulated_s: t.simulated_time_s,
+            })
         })
-    })
-    .into_iter()
-    .collect()
+        .collect();
+    runs.into_iter().collect()
 }

@@ -209,6 +209,8 @@ pub fn reverify(
         mode: p.mode,
         seed: Some(p.seed),
         stop_at_fall: p.stop_at_fall,
+        // The gate compares reports; frames would only cost time.
+        ..VetSettings::default()
     };
     let rerun = vetting::vet(
         file,

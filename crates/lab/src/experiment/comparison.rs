@@ -9,6 +9,7 @@ use std::path::Path;
 use serde::Serialize;
 
 use crate::calibration::{self, Calibration};
+use crate::experiment::part::Part;
 use crate::experiment::{
     self, mean_falls, median_steps_to_goal, ExperimentError, ExperimentFile, ExperimentResult,
     Progress,
@@ -228,6 +229,20 @@ pub fn run(
     out: &Path,
     progress: &Progress,
 ) -> Result<Comparison, ExperimentError> {
+    let c = run_part(exp, out, progress, &mut Part::whole())?;
+    Ok(c.expect("the whole run has every unit"))
+}
+
+/// Run the `part` of a comparison (`experiment::part`): the calibration (every part
+/// needs it: it decides the calibrated arms' boats, so their units), then each arm's
+/// part, the units numbered across the arms in order; the comparison's tables only for
+/// the whole run, which alone returns it.
+pub fn run_part(
+    exp: &ExperimentFile,
+    out: &Path,
+    progress: &Progress,
+    part: &mut Part,
+) -> Result<Option<Comparison>, ExperimentError> {
     let (xml, label) = gaitlab_core::oct1b::urdf_text_or_embedded(exp.urdf.as_deref())?;
     let target = PhysicsTarget {
         urdf_xml: &xml,
@@ -253,9 +268,11 @@ pub fn run(
             &controller,
             progress.on_episode,
         )?;
-        let dir = out.join(calibration_dir(&controller));
-        calibration::write(&dir.join("boat-params.toml"), &c, record)?;
-        files::write_atomic(&dir.join("calibration.md"), c.markdown().as_bytes())?;
+        if part.writes_units() {
+            let dir = out.join(calibration_dir(&controller));
+            calibration::write(&dir.join("boat-params.toml"), &c, record)?;
+            files::write_atomic(&dir.join("calibration.md"), c.markdown().as_bytes())?;
+        }
         cals.push((controller, c));
     }
     let mut arms = Vec::new();
@@ -267,7 +284,15 @@ pub fn run(
         let arm_exp = arm_experiment(exp, arm, boat.clone());
         let ticks = arm_exp.seeds.len() * (arm_exp.episodes + arm_exp.fine_tune_episodes);
         (progress.on_arm)(&arm.name, ticks as u64);
-        let result = experiment::run(&arm_exp, &out.join(&arm.name), progress)?;
+        let result = experiment::run_part(&arm_exp, &out.join(&arm.name), progress, part)?;
+        let all_seeds = if arm_exp.vet.enabled {
+            arm_exp.sweep.as_ref().map_or(0, |s| s.values.len())
+                + arm_exp.family.as_ref().map_or(0, |f| f.robots)
+        } else {
+            0
+        };
+        part.advance(arm_exp.seeds.len(), all_seeds);
+        let Some(result) = result else { continue };
         timing.push(TimingRow {
             arm: arm.name.clone(),
             seeds: arm_exp.seeds.len(),
@@ -283,6 +308,9 @@ pub fn run(
             fine_tune_episodes: arm_exp.fine_tune_episodes,
             result,
         });
+    }
+    if !part.writes_tables() {
+        return Ok(None);
     }
     let c = Comparison {
         name: exp.name.clone(),
@@ -321,7 +349,7 @@ pub fn run(
         ),
     )
     .map_err(OutputError::from)?;
-    Ok(c)
+    Ok(Some(c))
 }
 
 fn opt_f(v: Option<f64>) -> String {

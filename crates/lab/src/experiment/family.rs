@@ -1,20 +1,22 @@
 //! `[family]`: the learned rule sets vetted on every robot of the perturbed family.
 
+use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 use serde::Serialize;
 
 use crate::experiment::file::ExperimentError;
+use crate::experiment::part::Todo;
 use crate::experiment::protocol::Units;
 use crate::experiment::resume;
-use crate::experiment::transfer::Transfer;
+use crate::experiment::transfer::{tick_read_back, Transfer};
 use crate::family::Family;
 use crate::files::{self};
 use crate::outputs::{self};
-use crate::parallel::parallel_map;
 use crate::units;
 use crate::vetting::{self, PhysicsTarget, VetSettings};
 use gaitlab_physics::overrides::{self, Overrides};
+use rayon::prelude::*;
 
 /// The vetting of every rule set on one robot of the perturbed family.
 #[derive(Clone, Debug)]
@@ -50,6 +52,11 @@ pub fn overrides_label(o: &Overrides) -> String {
         .join(" ")
 }
 
+/// The directory of the family's unit on robot `k` (1-based).
+pub(crate) fn family_dir(out: &Path, k: usize) -> PathBuf {
+    out.join("family").join(format!("robot-{k}"))
+}
+
 /// Vet every rule set on every robot of the family, each robot a unit
 /// (`out/family/robot-K/`, a report `seed-N.vetting.json` per rule set): complete robots
 /// are read back; the others' (robot, rule set) pairs are vetted in one flat parallel
@@ -69,56 +76,75 @@ fn vet_family(
         .iter()
         .map(|(f, _)| (format!("seed-{}.vetting.json", f.seed), f.seed))
         .collect();
-    let dir = |j: usize| u.out.join("family").join(format!("robot-{}", j + 1));
+    let dir = |j: usize| family_dir(u.out, j + 1);
+    // The family's units follow the sweep's in the part's numbering.
+    let first = exp.sweep.as_ref().map_or(0, |sw| sw.values.len());
+    let todo = |j: usize| u.part.all_seeds_unit(first + j);
     let hash = |j: usize| {
         let o = serde_json::to_string(&members[j]).expect("overrides serialize");
         u.hash(&format!("family robot {} {o}", j + 1), &all)
     };
     let mut done: Vec<Option<Vec<Transfer>>> = (0..members.len())
         .map(|j| {
-            units::is_complete(&dir(j), &hash(j))
+            if todo(j) == Todo::Skip {
+                return None;
+            }
+            let read = units::is_complete(&dir(j), &hash(j))
                 .then(|| resume::load_transfers(&dir(j), &names))
-                .flatten()
+                .flatten();
+            if read.is_none() && todo(j) == Todo::Read {
+                u.part.note_missing(&dir(j));
+            }
+            read
         })
         .collect();
+    for robot in done.iter().flatten() {
+        tick_read_back(exp, robot.len(), on_command);
+    }
     let pairs: Vec<(usize, usize)> = (0..members.len())
-        .filter(|&j| done[j].is_none())
+        .filter(|&j| done[j].is_none() && todo(j) == Todo::Do)
         .flat_map(|j| (0..rules.len()).map(move |i| (j, i)))
         .collect();
     // Reports still to write per robot: the worker that writes a robot's last marks it.
     let left: Vec<Mutex<usize>> = (0..members.len())
         .map(|_| Mutex::new(rules.len()))
         .collect();
-    let vetted = parallel_map(&pairs, &|&(j, i): &(usize, usize)| {
-        let (file, text) = &rules[i];
-        let v = vetting::vet(
-            file,
-            text.as_bytes(),
-            &format!("seed-{}/rules.json", file.seed),
-            &PhysicsTarget {
-                overrides: &members[j],
-                ..*target
-            },
-            &VetSettings {
-                stop_at_fall: exp.vet.stop_at_fall || fam.stop_at_fall,
-                ..exp.vet.clone()
-            },
-            on_command,
-        )?;
-        files::write_atomic(&dir(j).join(&names[i].0), v.report.to_json().as_bytes())?;
-        let mut n = left[j].lock().expect("no worker panics holding the lock");
-        *n -= 1;
-        if *n == 0 {
-            units::mark(&dir(j), &format!("family, robot {}", j + 1), &hash(j))?;
-        }
-        Ok::<_, ExperimentError>(Transfer {
-            seed: file.seed,
-            report: v.report,
+    let vetted: Vec<_> = pairs
+        .par_iter()
+        .map(|&(j, i): &(usize, usize)| {
+            let (file, text) = &rules[i];
+            let v = vetting::vet(
+                file,
+                text.as_bytes(),
+                &format!("seed-{}/rules.json", file.seed),
+                &PhysicsTarget {
+                    overrides: &members[j],
+                    ..*target
+                },
+                &VetSettings {
+                    stop_at_fall: exp.vet.stop_at_fall || fam.stop_at_fall,
+                    // Only the family's reports are written (no traces): recording frames
+                    // for every robot would cost memory for nothing.
+                    replay: false,
+                    ..exp.vet.clone()
+                },
+                on_command,
+            )?;
+            files::write_atomic(&dir(j).join(&names[i].0), v.report.to_json().as_bytes())?;
+            let mut n = left[j].lock().expect("no worker panics holding the lock");
+            *n -= 1;
+            if *n == 0 {
+                units::mark(&dir(j), &format!("family, robot {}", j + 1), &hash(j))?;
+            }
+            Ok::<_, ExperimentError>(Transfer {
+                seed: file.seed,
+                report: v.report,
+            })
         })
-    });
+        .collect();
     let mut vetted = vetted.into_iter();
-    for slot in done.iter_mut() {
-        if slot.is_none() {
+    for (j, slot) in done.iter_mut().enumerate() {
+        if slot.is_none() && todo(j) == Todo::Do {
             let mut transfers = Vec::new();
             for _ in rules {
                 transfers.push(vetted.next().expect("one vetting per pair")?);
@@ -126,14 +152,18 @@ fn vet_family(
             *slot = Some(transfers);
         }
     }
+    // The robots of this part read back or vetted, in order (every robot in the whole
+    // run).
     Ok(members
         .iter()
         .zip(done)
         .enumerate()
-        .map(|(j, (o, transfers))| FamilyVet {
-            robot: j + 1,
-            overrides: o.clone(),
-            transfers: transfers.expect("every robot vetted or read back"),
+        .filter_map(|(j, (o, transfers))| {
+            Some(FamilyVet {
+                robot: j + 1,
+                overrides: o.clone(),
+                transfers: transfers?,
+            })
         })
         .collect())
 }
@@ -163,6 +193,8 @@ pub(crate) fn run_family(
             });
         }
     }
-    outputs::write_csv(&u.out.join("family.csv"), &rows)?;
+    if u.part.writes_tables() {
+        outputs::write_csv(&u.out.join("family.csv"), &rows)?;
+    }
     Ok(family)
 }

@@ -476,12 +476,42 @@ mod tests {
                 "[family]\nrobots = 100000000000\nseed = 1\n[family.set]\nfriction = [0.5, 1.0]\n",
                 "family.robots is 100000000000, above the limit of 10000",
             ),
+            (
+                "[vet]\nreplay = true\nreplay_frame_every = 0\n",
+                "vet.replay_frame_every must be at least 1",
+            ),
+            (
+                "[vet]\nreplay = true\nreplay_frame_every = 10001\n",
+                "vet.replay_frame_every is 10001, above the limit of 10000",
+            ),
         ] {
             let e = ExperimentFile::from_toml(text, Path::new("e.toml"))
                 .unwrap_err()
                 .to_string();
             assert!(e.starts_with(&format!("e.toml: {field}")), "{text}: {e}");
         }
+    }
+
+    #[test]
+    fn the_replay_is_off_by_default_and_leaves_the_serialized_file_as_it_was() {
+        let plain = ExperimentFile::from_toml("name = \"x\"\n", Path::new("e.toml")).unwrap();
+        assert!(!plain.vet.replay);
+        assert_eq!(plain.vet.replay_frame_every, 10);
+        // The experiment's hash (resume, docs/decisions.md §10) is of this text: a file
+        // that does not ask for the replay serializes without its fields.
+        let json = serde_json::to_string(&plain).unwrap();
+        assert!(!json.contains("replay"), "{json}");
+        let on = ExperimentFile::from_toml(
+            "name = \"x\"\n[vet]\nreplay = true\nreplay_frame_every = 5\n",
+            Path::new("e.toml"),
+        )
+        .unwrap();
+        assert!(on.vet.replay);
+        assert_eq!(on.vet.replay_frame_every, 5);
+        let e = ExperimentFile::from_toml("[vet]\nreplay_every = 5\n", Path::new("e.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("unknown field `replay_every`"), "{e}");
     }
 
     #[test]

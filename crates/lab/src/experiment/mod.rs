@@ -9,21 +9,26 @@
 //!
 //! Files: `file` (the TOML), `protocol` (the run), `transfer`, `sweep`, `family`,
 //! `summary` (the tables), `comparison` (`[[arm]]`s), `resume` (the output directory's
-//! run record, and reading complete units back). Dependencies run one way:
+//! run record, and reading complete units back), `part` (which units a shard or a
+//! merge's audit does), `slurm` (the experiment as Slurm job arrays: their scripts and
+//! their submission). Dependencies run one way:
 //! comparison -> protocol -> summary -> sweep, family -> transfer, resume -> file.
 
 pub mod comparison;
 pub mod family;
 pub mod file;
+pub mod part;
 pub mod protocol;
 pub mod resume;
+pub mod slurm;
 pub mod summary;
 pub mod sweep;
 pub mod transfer;
 
 pub use family::{overrides_label, FamilyRow, FamilyVet};
 pub use file::{Arm, ExperimentError, ExperimentFile, Sweep};
-pub use protocol::{learn_all, run, Progress};
+pub use part::{Part, Shard};
+pub use protocol::{learn_all, run, run_part, Progress};
 pub use summary::{ExperimentResult, FamilyCounts};
 pub use sweep::SweepRow;
 pub use transfer::{mean_falls, median_steps_to_goal, Transfer};

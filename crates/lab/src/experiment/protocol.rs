@@ -5,24 +5,27 @@
 
 use std::path::Path;
 
+use crate::experiment::family::family_dir;
 use crate::experiment::family::run_family;
 use crate::experiment::file::{ExperimentError, ExperimentFile};
+use crate::experiment::part::{Part, Todo};
 use crate::experiment::resume::{self, LearnedUnit};
 use crate::experiment::summary::{ExperimentResult, WallTime};
-use crate::experiment::sweep::{run_sweep, write_sweep};
-use crate::experiment::transfer::{vet_one, Transfer};
+use crate::experiment::sweep::{run_sweep, sweep_label, write_sweep};
+use crate::experiment::transfer::{tick_read_back, vet_one, Transfer};
 use crate::files::{self};
 use std::time::Instant;
 
 use crate::learning::{fine_tune, learn, learn_on, LearnOn, LearningRun};
 use crate::outputs::{self, OutputError};
-use crate::parallel::parallel_map;
 use crate::ruleset::RuleSetFile;
 use crate::units;
 use crate::vetting::{self, PhysicsTarget};
+use gaitlab_core::history::falls;
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::urdf::{self};
 use gaitlab_plot::{self as plot, Trajectory};
+use rayon::prelude::*;
 
 /// The learning part of the protocol: one run per seed, in parallel, no outputs. Runs
 /// that learn on physics (`learn_on = "physics"`) or are fine-tuned there use the
@@ -33,11 +36,12 @@ pub fn learn_all(
     target: &PhysicsTarget,
     on_episode: &(dyn Fn() + Sync),
 ) -> Result<Vec<LearningRun>, ExperimentError> {
-    parallel_map(&exp.seeds, &|&seed| {
-        learn_seed(exp, robot, target, seed, on_episode)
-    })
-    .into_iter()
-    .collect()
+    let runs: Vec<_> = exp
+        .seeds
+        .par_iter()
+        .map(|&seed| learn_seed(exp, robot, target, seed, on_episode))
+        .collect();
+    runs.into_iter().collect()
 }
 
 /// One seed's learning run (boat or physics, then the fine-tuning).
@@ -83,6 +87,18 @@ pub fn run(
     out: &Path,
     progress: &Progress,
 ) -> Result<ExperimentResult, ExperimentError> {
+    Ok(run_part(exp, out, progress, &Part::whole())?.expect("the whole run has every unit"))
+}
+
+/// Run the `part` of the experiment (`experiment::part`): its units, into the same
+/// layout as the whole run; the summary, sweep and family tables only for the whole
+/// run, which alone returns the result.
+pub fn run_part(
+    exp: &ExperimentFile,
+    out: &Path,
+    progress: &Progress,
+    part: &Part,
+) -> Result<Option<ExperimentResult>, ExperimentError> {
     // Read once: the boat's robot spec and the physics model both come from this text.
     let (urdf_xml, urdf_label) = gaitlab_core::oct1b::urdf_text_or_embedded(exp.urdf.as_deref())?;
     let robot = urdf::robot_from_str(&urdf_xml, &urdf_label)?;
@@ -97,19 +113,40 @@ pub fn run(
     }
     let key = resume::experiment_hash(exp, &urdf_xml);
     let started = Instant::now();
-    let learned = parallel_map(&exp.seeds, &|&seed| {
-        learning_unit(exp, &key, &robot, &nominal, seed, out, progress.on_episode)
-    });
+    let learned: Vec<_> = exp
+        .seeds
+        .par_iter()
+        .enumerate()
+        .map(|(i, &seed)| {
+            let unit = LearningUnit {
+                exp,
+                key: &key,
+                seed,
+                out,
+            };
+            match part.seed_unit(i) {
+                Todo::Do => unit.run(&robot, &nominal, progress.on_episode).map(Some),
+                Todo::Read | Todo::Skip => Ok(unit.read(part)),
+            }
+        })
+        .collect();
     let learning_s = started.elapsed().as_secs_f64();
     let mut summaries = Vec::new();
-    let mut rule_sets = Vec::new();
+    let mut seed_rules: Vec<Option<(RuleSetFile, String)>> = Vec::new();
     let mut trajs: Vec<Trajectory> = Vec::new();
     for l in learned {
-        let l = l?;
-        summaries.push(l.file.summary.clone());
-        trajs.push(l.trajectory);
-        rule_sets.push((l.file, l.text));
+        match l? {
+            Some(l) => {
+                summaries.push(l.file.summary.clone());
+                trajs.push(l.trajectory);
+                seed_rules.push(Some((l.file, l.text)));
+            }
+            None => seed_rules.push(None),
+        }
     }
+    // Every rule set of the run, if every seed is learned (the sweep and the family
+    // vet them all).
+    let rule_sets: Option<Vec<(RuleSetFile, String)>> = seed_rules.iter().cloned().collect();
 
     let mut transfers = Vec::new();
     let mut sweep = Vec::new();
@@ -128,26 +165,53 @@ pub fn run(
             physics: &exp.physics,
         };
         let started = Instant::now();
-        let units = Units {
+        transfers = vet_nominal(
             exp,
-            key: &key,
-            rule_sets: &rule_sets,
+            &key,
+            &seed_rules,
             out,
-        };
-        transfers = vet_nominal(&units, &target, progress.on_command)?;
-        if let Some(sw) = &exp.sweep {
-            sweep = run_sweep(&units, sw, &target, progress.on_command)?;
-        }
-        if let Some(fam) = &exp.family {
-            family = run_family(&units, fam, &target, progress.on_command)?;
+            part,
+            &target,
+            progress.on_command,
+        )?;
+        match &rule_sets {
+            Some(rule_sets) => {
+                let units = Units {
+                    exp,
+                    key: &key,
+                    rule_sets,
+                    out,
+                    part,
+                };
+                if let Some(sw) = &exp.sweep {
+                    sweep = run_sweep(&units, sw, &target, progress.on_command)?;
+                }
+                if let Some(fam) = &exp.family {
+                    family = run_family(&units, fam, &target, progress.on_command)?;
+                }
+            }
+            // Not every seed learned yet (another shard's): this part's sweep and family
+            // units wait; the audit lists them all as missing.
+            None => {
+                for (j, dir) in all_seeds_units(exp, out).iter().enumerate() {
+                    match part.all_seeds_unit(j) {
+                        Todo::Do => part.note_pending(dir),
+                        Todo::Read => part.note_missing(dir),
+                        Todo::Skip => {}
+                    }
+                }
+            }
         }
         vetting_s = started.elapsed().as_secs_f64();
+    }
+    if !part.writes_tables() {
+        return Ok(None);
     }
     let result = ExperimentResult {
         name: exp.name.clone(),
         episodes: exp.episodes,
         runs: summaries,
-        transfers,
+        transfers: transfers.into_iter().flatten().collect(),
         sweep,
         family,
         wall: WallTime {
@@ -170,7 +234,22 @@ pub fn run(
     if let Some(sw) = &exp.sweep {
         write_sweep(exp, sw, &result.sweep, out)?;
     }
-    Ok(result)
+    Ok(Some(result))
+}
+
+/// The directories of the units that vet every rule set, in their order: the sweep's
+/// values, then the family's robots.
+fn all_seeds_units(exp: &ExperimentFile, out: &Path) -> Vec<std::path::PathBuf> {
+    let mut dirs: Vec<_> = exp.sweep.as_ref().map_or(Vec::new(), |sw| {
+        sw.values
+            .iter()
+            .map(|v| out.join("sweep").join(sweep_label(sw, *v)))
+            .collect()
+    });
+    if let Some(f) = &exp.family {
+        dirs.extend((1..=f.robots).map(|k| family_dir(out, k)));
+    }
+    dirs
 }
 
 /// What the vetting units of one run share: the experiment, its [`resume::experiment_hash`],
@@ -180,88 +259,148 @@ pub(crate) struct Units<'a> {
     pub key: &'a str,
     pub rule_sets: &'a [(RuleSetFile, String)],
     pub out: &'a Path,
+    pub part: &'a Part,
 }
 
 impl Units<'_> {
     /// The inputs hash of a vetting unit: its kind and parameters, the experiment and
     /// the rule sets it vets.
     pub(crate) fn hash(&self, what: &str, rules: &[&(RuleSetFile, String)]) -> String {
-        let shas: Vec<String> = rules
-            .iter()
-            .map(|(_, text)| crate::provenance::sha256_hex(text.as_bytes()))
-            .collect();
-        let mut parts: Vec<&[u8]> = vec![what.as_bytes(), self.key.as_bytes()];
-        parts.extend(shas.iter().map(|s| s.as_bytes()));
-        units::inputs_hash(&parts)
+        vetting_hash(self.key, what, rules)
     }
 }
 
-/// One seed's learning unit in `out/seed-N/`: read back if complete, else learned,
-/// written and marked complete. The rule set comes with its JSON text and the
-/// trajectory of its last boat episode.
-fn learning_unit(
+/// The inputs hash of a vetting unit: its kind and parameters, the experiment and the
+/// rule sets it vets.
+fn vetting_hash(key: &str, what: &str, rules: &[&(RuleSetFile, String)]) -> String {
+    let shas: Vec<String> = rules
+        .iter()
+        .map(|(_, text)| crate::provenance::sha256_hex(text.as_bytes()))
+        .collect();
+    let mut parts: Vec<&[u8]> = vec![what.as_bytes(), key.as_bytes()];
+    parts.extend(shas.iter().map(|s| s.as_bytes()));
+    units::inputs_hash(&parts)
+}
+
+/// One seed's learning unit, `out/seed-N/`. Its rule set comes with its JSON text and
+/// the trajectory of its last boat episode.
+struct LearningUnit<'a> {
+    exp: &'a ExperimentFile,
+    key: &'a str,
+    seed: u64,
+    out: &'a Path,
+}
+
+impl LearningUnit<'_> {
+    fn dir(&self) -> std::path::PathBuf {
+        self.out.join(format!("seed-{}", self.seed))
+    }
+
+    fn hash(&self) -> String {
+        units::inputs_hash(&[b"learning", self.key.as_bytes(), &self.seed.to_le_bytes()])
+    }
+
+    /// The unit read back if complete, else `None`, and noted missing in `part`.
+    fn read(&self, part: &Part) -> Option<LearnedUnit> {
+        let dir = self.dir();
+        let done = units::is_complete(&dir, &self.hash())
+            .then(|| resume::load_learned(&dir, self.exp.episodes))
+            .flatten();
+        if done.is_none() {
+            part.note_missing(&dir);
+        }
+        done
+    }
+
+    /// The unit read back if complete, else learned, written and marked complete.
+    fn run(
+        &self,
+        robot: &RobotSpec,
+        target: &PhysicsTarget,
+        on_episode: &(dyn Fn() + Sync),
+    ) -> Result<LearnedUnit, ExperimentError> {
+        let (exp, seed, dir, hash) = (self.exp, self.seed, self.dir(), self.hash());
+        if units::is_complete(&dir, &hash) {
+            if let Some(done) = resume::load_learned(&dir, exp.episodes) {
+                for _ in 0..exp.episodes + exp.fine_tune_episodes {
+                    on_episode();
+                }
+                return Ok(done);
+            }
+        }
+        let run = learn_seed(exp, robot, target, seed, on_episode)?;
+        let urdf_label = target.urdf_label;
+        let (_, file) = outputs::write_run(&dir, &run, urdf_label, &exp.trajectory_episodes)?;
+        let text = file.to_json().map_err(|e| {
+            OutputError::from(crate::ruleset::RuleSetError::Encode {
+                path: dir.join("rules.json"),
+                message: e.to_string(),
+            })
+        })?;
+        let mut trajectory = outputs::episode_trajectory(&run, exp.episodes);
+        trajectory.label = format!("seed {seed}");
+        // The falls of the episode drawn, marked in trajectories.svg as vet marks a
+        // trial's.
+        trajectory.falls = falls(run.steps.iter().filter(|s| s.episode == exp.episodes));
+        units::mark(&dir, &format!("learning, seed {seed}"), &hash)?;
+        Ok(LearnedUnit {
+            file,
+            text,
+            trajectory,
+        })
+    }
+}
+
+/// Vet every learned rule set on the nominal robot, each a unit in `out/seed-N/vet/`
+/// done by the part that learned it: read back if complete, else vetted, written and
+/// marked complete. In seed order; `None` for a seed this part neither vetted nor found
+/// vetted (or not learned).
+fn vet_nominal(
     exp: &ExperimentFile,
     key: &str,
-    robot: &RobotSpec,
-    target: &PhysicsTarget,
-    seed: u64,
+    seed_rules: &[Option<(RuleSetFile, String)>],
     out: &Path,
-    on_episode: &(dyn Fn() + Sync),
-) -> Result<LearnedUnit, ExperimentError> {
-    let dir = out.join(format!("seed-{seed}"));
-    let hash = units::inputs_hash(&[b"learning", key.as_bytes(), &seed.to_le_bytes()]);
-    if units::is_complete(&dir, &hash) {
-        if let Some(done) = resume::load_learned(&dir, exp.episodes) {
-            for _ in 0..exp.episodes + exp.fine_tune_episodes {
-                on_episode();
-            }
-            return Ok(done);
-        }
-    }
-    let run = learn_seed(exp, robot, target, seed, on_episode)?;
-    let urdf_label = target.urdf_label;
-    let (_, file) = outputs::write_run(&dir, &run, urdf_label, &exp.trajectory_episodes)?;
-    let text = file.to_json().map_err(|e| {
-        OutputError::from(crate::ruleset::RuleSetError::Encode {
-            path: dir.join("rules.json"),
-            message: e.to_string(),
-        })
-    })?;
-    let mut trajectory = outputs::episode_trajectory(&run, exp.episodes);
-    trajectory.label = format!("seed {seed}");
-    units::mark(&dir, &format!("learning, seed {seed}"), &hash)?;
-    Ok(LearnedUnit {
-        file,
-        text,
-        trajectory,
-    })
-}
-
-/// Vet every rule set on the nominal robot, each a unit in `out/seed-N/vet/`: read back
-/// if complete, else vetted, written and marked complete.
-fn vet_nominal(
-    u: &Units,
+    part: &Part,
     target: &PhysicsTarget,
     on_command: &(dyn Fn() + Sync),
-) -> Result<Vec<Transfer>, ExperimentError> {
-    let done = parallel_map(u.rule_sets, &|r: &(RuleSetFile, String)| {
-        let seed = r.0.seed;
-        let dir = u.out.join(format!("seed-{seed}")).join("vet");
-        let hash = u.hash("vetting", &[r]);
-        if units::is_complete(&dir, &hash) {
-            let name = [("vetting.json".to_string(), seed)];
-            if let Some(mut t) = resume::load_transfers(&dir, &name) {
-                return Ok(t.remove(0));
+) -> Result<Vec<Option<Transfer>>, ExperimentError> {
+    let done: Vec<_> = seed_rules
+        .par_iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let seed = exp.seeds[i];
+            let dir = out.join(format!("seed-{seed}")).join("vet");
+            let todo = part.seed_vet_unit(i);
+            if todo == Todo::Skip {
+                return Ok(None);
             }
-        }
-        let v = vet_one(u.exp, r, target, on_command)?;
-        vetting::write_vetting(&dir, &v, &u.exp.task)?;
-        units::mark(&dir, &format!("vetting, seed {seed}"), &hash)?;
-        Ok::<_, ExperimentError>(Transfer {
-            seed,
-            report: v.report,
+            let Some(r) = r else {
+                if todo == Todo::Read {
+                    part.note_missing(&dir);
+                }
+                return Ok(None);
+            };
+            let hash = vetting_hash(key, "vetting", &[r]);
+            if units::is_complete(&dir, &hash) {
+                let name = [("vetting.json".to_string(), seed)];
+                if let Some(mut t) = resume::load_transfers(&dir, &name) {
+                    tick_read_back(exp, 1, on_command);
+                    return Ok(Some(t.remove(0)));
+                }
+            }
+            if todo != Todo::Do {
+                part.note_missing(&dir);
+                return Ok(None);
+            }
+            let v = vet_one(exp, r, target, on_command)?;
+            vetting::write_vetting(&dir, &v, &exp.task)?;
+            units::mark(&dir, &format!("vetting, seed {seed}"), &hash)?;
+            Ok::<_, ExperimentError>(Some(Transfer {
+                seed,
+                report: v.report,
+            }))
         })
-    });
+        .collect();
     done.into_iter().collect()
 }
 

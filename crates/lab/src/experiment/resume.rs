@@ -16,7 +16,7 @@ use crate::files::{self, FileError};
 use crate::ruleset::RuleSetFile;
 use crate::units;
 use crate::vetting::VetReport;
-use gaitlab_core::history::{path, StepRecord};
+use gaitlab_core::history::{falls, path, StepRecord};
 use gaitlab_plot::Trajectory;
 
 /// The run record's file name, in the experiment's output directory.
@@ -68,11 +68,26 @@ fn refuse(out: &Path, message: String) -> ExperimentError {
     }
 }
 
+/// How a process enters an experiment's output directory.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Entry {
+    /// The whole run: a new or empty directory, or (`resume`) an earlier run continued.
+    Run { resume: bool },
+    /// A shard (`--shard K/N`): new, empty, or holding this run, whose complete units
+    /// it keeps. Other shards may be writing it at the same time, so no temporary file
+    /// is removed (a unit's are ignored until it is complete; docs/cluster.md).
+    Shard,
+    /// The merge: the directory must hold this run; the shards are done, so the
+    /// temporary files of killed writes are removed.
+    Merge,
+}
+
 /// Make `out` ready for a run of `exp`: a missing or empty directory gets the run
 /// record; one that holds an earlier run of the same experiment is continued when
-/// `resume` (its leftover temporary files removed) and refused otherwise; anything else
-/// is refused. Nothing is deleted but temporary files of killed writes.
-pub fn prepare(out: &Path, exp: &ExperimentFile, resume: bool) -> Result<(), ExperimentError> {
+/// resumed, a shard or the merge (its leftover temporary files removed, but by a
+/// shard) and refused otherwise; anything else is refused. Nothing is deleted but
+/// temporary files of killed writes.
+pub fn prepare(out: &Path, exp: &ExperimentFile, entry: Entry) -> Result<(), ExperimentError> {
     let (xml, _) = gaitlab_core::oct1b::urdf_text_or_embedded(exp.urdf.as_deref())?;
     let hash = experiment_hash(exp, &xml);
     let record = RunRecord {
@@ -82,7 +97,11 @@ pub fn prepare(out: &Path, exp: &ExperimentFile, resume: bool) -> Result<(), Exp
         units: unit_count(exp),
     };
     let empty = match std::fs::read_dir(out) {
-        Ok(mut entries) => entries.next().is_none(),
+        // A shard starting beside another may see that one's run record half-written,
+        // a temporary file: such a directory is still new to it.
+        Ok(entries) => entries
+            .flatten()
+            .all(|e| entry == Entry::Shard && units::is_temp(&e.file_name().to_string_lossy())),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => true,
         Err(source) => {
             return Err(FileError::Read {
@@ -92,6 +111,12 @@ pub fn prepare(out: &Path, exp: &ExperimentFile, resume: bool) -> Result<(), Exp
             .into())
         }
     };
+    if empty && entry == Entry::Merge {
+        return Err(refuse(
+            out,
+            format!("there is nothing to merge: the directory holds no run (run the shards into it first: gaitlab experiment FILE --out {} --shard K/N)", out.display()),
+        ));
+    }
     if !empty {
         let found = files::read_to_string(&out.join(RUN_RECORD))
             .ok()
@@ -111,7 +136,7 @@ pub fn prepare(out: &Path, exp: &ExperimentFile, resume: bool) -> Result<(), Exp
                 "the output directory holds a run of a different experiment (another file, or other --seeds, --set or --boat-params, or another URDF); choose another --out, or remove it (nothing in it was changed)".into(),
             ));
         }
-        if !resume {
+        if entry == (Entry::Run { resume: false }) {
             return Err(refuse(
                 out,
                 format!(
@@ -121,7 +146,9 @@ pub fn prepare(out: &Path, exp: &ExperimentFile, resume: bool) -> Result<(), Exp
                 ),
             ));
         }
-        units::remove_temps(out)?;
+        if entry != Entry::Shard {
+            units::remove_temps(out)?;
+        }
     }
     let mut json = serde_json::to_string_pretty(&record).expect("the record serializes");
     json.push('\n');
@@ -154,6 +181,7 @@ pub(crate) fn load_learned(dir: &Path, episode: usize) -> Option<LearnedUnit> {
     let trajectory = Trajectory {
         label: format!("seed {}", file.seed),
         points: path(file.params.task.start_pose(), &steps),
+        falls: falls(&steps),
     };
     Some(LearnedUnit {
         file,

@@ -5,10 +5,11 @@ use std::path::Path;
 use serde::Serialize;
 
 use crate::experiment::file::{ExperimentError, ExperimentFile, Sweep};
+use crate::experiment::part::Todo;
 use crate::experiment::protocol::Units;
 use crate::experiment::resume;
 use crate::experiment::transfer::{
-    mean_falls, median_steps_to_goal, to_transfers, vet_all, Transfer,
+    mean_falls, median_steps_to_goal, tick_read_back, to_transfers, vet_all, Transfer,
 };
 use crate::files::{self};
 use crate::outputs::{self, OutputError};
@@ -48,7 +49,8 @@ pub(crate) fn sweep_row(parameter: &str, value: f64, vetted: &[Transfer]) -> Swe
 
 /// Vet every rule set once per value of the swept parameter; each value is a unit,
 /// `out/sweep/NAME=VALUE/` with a report `seed-N.vetting.json` per rule set: read back
-/// if complete, else vetted, written and marked complete.
+/// if complete, else vetted, written and marked complete (the part's units only: the
+/// rows are those of the values read or vetted).
 pub(crate) fn run_sweep(
     u: &Units,
     sw: &Sweep,
@@ -57,8 +59,12 @@ pub(crate) fn run_sweep(
 ) -> Result<Vec<SweepRow>, ExperimentError> {
     let exp = u.exp;
     let mut sweep = Vec::new();
-    for &value in &sw.values {
-        let label = format!("{}={}", sw.parameter, value);
+    for (j, &value) in sw.values.iter().enumerate() {
+        let todo = u.part.all_seeds_unit(j);
+        if todo == Todo::Skip {
+            continue;
+        }
+        let label = sweep_label(sw, value);
         let dir = u.out.join("sweep").join(&label);
         let names: Vec<(String, u64)> = u
             .rule_sets
@@ -71,7 +77,14 @@ pub(crate) fn run_sweep(
             .then(|| resume::load_transfers(&dir, &names))
             .flatten();
         let vetted = match loaded {
-            Some(v) => v,
+            Some(v) => {
+                tick_read_back(exp, v.len(), on_command);
+                v
+            }
+            None if todo == Todo::Read => {
+                u.part.note_missing(&dir);
+                continue;
+            }
             None => {
                 let mut o = exp.set.clone();
                 o.set(&sw.parameter, value)?;
@@ -93,6 +106,11 @@ pub(crate) fn run_sweep(
         sweep.push(sweep_row(&sw.parameter, value, &vetted));
     }
     Ok(sweep)
+}
+
+/// The directory name of the sweep's unit at `value`, `NAME=VALUE`.
+pub(crate) fn sweep_label(sw: &Sweep, value: f64) -> String {
+    format!("{}={}", sw.parameter, value)
 }
 
 /// Write `sweep.csv` and `sweep.svg` (transfer against the swept value).

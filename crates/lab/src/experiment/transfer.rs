@@ -1,9 +1,9 @@
 //! One rule set's transfer (its vetting) and the statistics the tables take over trials.
 
 use crate::experiment::file::ExperimentFile;
-use crate::parallel::parallel_map;
 use crate::ruleset::RuleSetFile;
 use crate::vetting::{self, PhysicsTarget, TrialReport, VetError, VetReport, Vetting};
+use rayon::prelude::*;
 
 /// One rule set's transfer: its vetting on the physics model.
 #[derive(Clone, Debug)]
@@ -37,6 +37,19 @@ pub fn mean_falls(trials: &[&TrialReport]) -> f64 {
     trials.iter().map(|t| t.falls as f64).sum::<f64>() / trials.len().max(1) as f64
 }
 
+/// Tick `on_command` once per command of `rule_sets` vettings read back from a complete
+/// unit instead of run (`--resume`): each would have ticked trials × max_steps, so the
+/// experiment's vetting bar, whose budget counts every vetting, still fills.
+pub(crate) fn tick_read_back(
+    exp: &ExperimentFile,
+    rule_sets: usize,
+    on_command: &(dyn Fn() + Sync),
+) {
+    for _ in 0..rule_sets * exp.vet.trials * exp.task.max_steps {
+        on_command();
+    }
+}
+
 /// Vet one learned rule set (its JSON text as written) on `target`.
 pub(crate) fn vet_one(
     exp: &ExperimentFile,
@@ -54,18 +67,23 @@ pub(crate) fn vet_one(
     )
 }
 
-/// Vet every learned rule set on `target`, in parallel; results in seed order.
+/// Vet every learned rule set on `target`, in parallel; results in seed order. For the
+/// sweep, which writes the reports only: never recorded for the replay (frames would
+/// cost memory for nothing; docs/replay.md).
 pub(crate) fn vet_all(
     exp: &ExperimentFile,
     rules: &[(RuleSetFile, String)],
     target: &PhysicsTarget,
     on_command: &(dyn Fn() + Sync),
 ) -> Result<Vec<Vetting>, VetError> {
-    parallel_map(rules, &|r: &(RuleSetFile, String)| {
-        vet_one(exp, r, target, on_command)
-    })
-    .into_iter()
-    .collect()
+    let mut exp = exp.clone();
+    exp.vet.replay = false;
+    let exp = &exp;
+    let vetted: Vec<_> = rules
+        .par_iter()
+        .map(|r| vet_one(exp, r, target, on_command))
+        .collect();
+    vetted.into_iter().collect()
 }
 
 pub(crate) fn to_transfers(vetted: Vec<Vetting>, rules: &[(RuleSetFile, String)]) -> Vec<Transfer> {

@@ -11,19 +11,23 @@
 //!
 //! Files: `settings` (what to vet, on which robot), `report` (the report and the step
 //! log), `prediction` (the boat's per-move error along the trials), `run` (the trials and
-//! their scores), `write` (the files). Dependencies run one way: write, run -> prediction
+//! their scores), `write` (the files), `trace` (the replay traces and page,
+//! docs/replay.md). Dependencies run one way: write, run -> prediction
 //! -> report -> settings.
 
 pub mod prediction;
 pub mod report;
 pub mod run;
 pub mod settings;
+pub mod trace;
 pub mod write;
 
 pub use prediction::boat_prediction;
 pub use report::{
-    BoatPrediction, ContactStats, TrialReport, Verdict, VetParameters, VetReport, VetStep, Vetting,
+    BoatPrediction, ContactStats, TrialFrames, TrialReport, Verdict, VetParameters, VetReport,
+    VetStep, Vetting,
 };
 pub use run::{vet, vet_with_boat, VetError};
 pub use settings::{PhysicsTarget, VetSettings, SCHEMA, VERDICT_RULE};
+pub use trace::{read_traces, write_traces, TraceError, TRACE_SCHEMA};
 pub use write::write_vetting;

@@ -183,6 +183,22 @@ pub struct VetStep {
 pub struct Vetting {
     pub report: VetReport,
     pub steps: Vec<VetStep>,
+    /// The frames of every trial, in trial order, when the settings asked for a replay
+    /// (`VetSettings::replay`); empty otherwise.
+    pub traces: Vec<TrialFrames>,
+}
+
+/// What the physics model recorded of one trial for the replay (docs/replay.md).
+#[derive(Clone, Debug)]
+pub struct TrialFrames {
+    pub trial: usize,
+    /// Physics steps between frames.
+    pub frame_every: usize,
+    /// The links' drawable shapes, in the order of each frame's link poses.
+    pub links: Vec<gaitlab_physics::LinkGeometry>,
+    /// Index of the link holding each leg's foot, leg order.
+    pub feet: [usize; gaitlab_core::action::N_LEGS],
+    pub frames: Vec<gaitlab_physics::Frame>,
 }
 
 impl VetReport {

@@ -3,12 +3,11 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::parallel::parallel_map;
 use crate::provenance::{sha256_hex, Hashed};
 use crate::ruleset::RuleSetFile;
 use crate::vetting::prediction::boat_prediction;
 use crate::vetting::report::{
-    ContactStats, TrialReport, Verdict, VetParameters, VetReport, VetStep, Vetting,
+    ContactStats, TrialFrames, TrialReport, Verdict, VetParameters, VetReport, VetStep, Vetting,
 };
 use crate::vetting::settings::{PhysicsTarget, VetSettings, SCHEMA, VERDICT_RULE};
 use gaitlab_boat::BoatParams;
@@ -17,6 +16,7 @@ use gaitlab_core::body::{Body, Observation, Pose};
 use gaitlab_core::task::TaskParams;
 use gaitlab_lcs::episode::run_episode_until;
 use gaitlab_physics::{CommandOutcome, PhysicsError, PhysicsModel};
+use rayon::prelude::*;
 
 /// Why a rule set could not be vetted.
 #[derive(Debug, thiserror::Error)]
@@ -55,7 +55,8 @@ impl Body for Recorder<'_> {
 
 /// Vet a rule set: `settings.trials` trials (in parallel) on the physics `target`.
 /// `rules_bytes` are the exact bytes of the rule set file (hashed), `rules_source` its
-/// path. `on_command` is called after every command (progress bars).
+/// path. `on_command` is called after every command (progress bars), and for every
+/// command a trial that ended early did not run: exactly trials × max_steps times.
 pub fn vet(
     rules: &RuleSetFile,
     rules_bytes: &[u8],
@@ -94,15 +95,18 @@ pub fn vet_with_boat(
     let seed = settings.seed.unwrap_or(rules.seed);
     let task = rules.params.task.clone();
     let trials: Vec<usize> = (1..=settings.trials).collect();
-    let runs = parallel_map(&trials, &|&trial| {
-        run_trial(rules, target, settings, seed, trial, &task, on_command)
-    });
+    let runs: Vec<_> = trials
+        .par_iter()
+        .map(|&trial| run_trial(rules, target, settings, seed, trial, &task, on_command))
+        .collect();
     let mut reports = Vec::new();
     let mut steps = Vec::new();
+    let mut traces = Vec::new();
     for r in runs {
-        let (report, log) = r?;
+        let (report, log, frames) = r?;
         reports.push(report);
         steps.extend(log);
+        traces.extend(frames);
     }
     let passed = reports.iter().filter(|t| t.passed).count();
     let reason = reports
@@ -161,7 +165,11 @@ pub fn vet_with_boat(
             rules.params.controller.execution,
         )),
     };
-    Ok(Vetting { report, steps })
+    Ok(Vetting {
+        report,
+        steps,
+        traces,
+    })
 }
 
 fn run_trial(
@@ -172,12 +180,15 @@ fn run_trial(
     trial: usize,
     task: &TaskParams,
     on_command: &(dyn Fn() + Sync),
-) -> Result<(TrialReport, Vec<VetStep>), VetError> {
+) -> Result<(TrialReport, Vec<VetStep>, Option<TrialFrames>), VetError> {
     let mut system = rules.system().map_err(VetError::RuleSet)?;
     // The rule set is vetted under the controller it learned under.
     let mut model = target
         .model()?
         .with_controller(rules.params.controller.clone());
+    if settings.replay {
+        model.record_frames(Some(settings.replay_frame_every as u64));
+    }
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let stream = (trial - 1) as u64;
     rng.set_stream(stream);
@@ -200,6 +211,12 @@ fn run_trial(
         },
         &|r| stop_at_fall && r.falls > 0,
     )?;
+    // A trial that ended early (at the goal, or at a fall with stop-at-fall) ticks the
+    // commands it did not run, so that a progress bar of trials × max_steps commands
+    // fills: the budget counts each trial's max_steps, run or not.
+    for _ in rec.steps..task.max_steps {
+        on_command();
+    }
     let log = std::mem::take(&mut body.log);
     let steps: Vec<VetStep> = records
         .into_iter()
@@ -212,7 +229,14 @@ fn run_trial(
         })
         .collect();
     let report = trial_report(trial, stream, &rec, &steps, task, model.sim_time());
-    Ok((report, steps))
+    let frames = settings.replay.then(|| TrialFrames {
+        trial,
+        frame_every: settings.replay_frame_every,
+        links: model.link_geometry().to_vec(),
+        feet: model.foot_links(),
+        frames: model.take_frames(),
+    });
+    Ok((report, steps, frames))
 }
 
 /// Score one trial from its step log.

@@ -39,6 +39,27 @@ pub struct VetSettings {
     /// fails), but its steps, falls and drift are those up to the fall. Default false.
     /// For studies that need only the verdict (a perturbed family); docs/transfer.md.
     pub stop_at_fall: bool,
+    /// Record frames within the moves and write `trace-<trial>.json` and `replay.html`
+    /// beside the report (docs/replay.md). Default false. Left out of the serialized
+    /// settings while off, so that an experiment's hash (and its resume record) is the
+    /// same as before the field existed.
+    #[serde(skip_serializing_if = "is_false")]
+    pub replay: bool,
+    /// With `replay`: a frame every this many physics steps (1..=10 000). Default 10
+    /// (every 20 ms at the default dt).
+    #[serde(skip_serializing_if = "is_default_frame_every")]
+    pub replay_frame_every: usize,
+}
+
+/// Default of [`VetSettings::replay_frame_every`].
+pub const DEFAULT_FRAME_EVERY: usize = 10;
+
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+
+fn is_default_frame_every(n: &usize) -> bool {
+    *n == DEFAULT_FRAME_EVERY
 }
 
 impl Default for VetSettings {
@@ -49,18 +70,25 @@ impl Default for VetSettings {
             mode: Mode::Learning,
             seed: None,
             stop_at_fall: false,
+            replay: false,
+            replay_frame_every: DEFAULT_FRAME_EVERY,
         }
     }
 }
 
 impl VetSettings {
-    /// Check ranges (trials within `limits::MAX_TRIALS`, docs/limits.md); the message
-    /// names the field.
+    /// Check ranges (trials within `limits::MAX_TRIALS`, the frame interval within
+    /// `limits::MAX_FRAME_EVERY`, docs/limits.md); the message names the field.
     pub fn validate(&self) -> Result<(), String> {
         gaitlab_core::limits::check_count(
             "vet.trials",
             self.trials,
             gaitlab_core::limits::MAX_TRIALS,
+        )?;
+        gaitlab_core::limits::check_count(
+            "vet.replay_frame_every",
+            self.replay_frame_every,
+            gaitlab_core::limits::MAX_FRAME_EVERY,
         )
     }
 }

@@ -5,8 +5,9 @@ use std::path::Path;
 use crate::files;
 use crate::outputs::OutputError;
 use crate::vetting::report::{VetStep, Vetting};
+use crate::vetting::trace;
 use gaitlab_core::action::{Command, N_JOINTS};
-use gaitlab_core::history::path;
+use gaitlab_core::history::{falls, path};
 use gaitlab_core::task::TaskParams;
 use gaitlab_plot::{self as plot, Trajectory};
 
@@ -30,7 +31,9 @@ const STEP_HEADER: [&str; 13] = [
 /// Write the report (`vetting.json`), the step log (`steps.csv`: per command the pose,
 /// stability, feet in contact as eight 0/1 digits in leg order, margin, the measured joint
 /// angles), the leg-angle history of trial 1 (`leg_angles.svg`, paper Fig 15), the gait
-/// diagram of trial 1 and the trajectories of every trial (`trajectory.svg`, Fig 14).
+/// diagram of trial 1 and the trajectories of every trial with their falls marked
+/// (`trajectory.svg`, Fig 14); when the vetting recorded frames, `trace-<trial>.json`
+/// and `replay.html` too.
 pub fn write_vetting(dir: &Path, v: &Vetting, task: &TaskParams) -> Result<(), OutputError> {
     files::write_atomic(&dir.join("vetting.json"), v.report.to_json().as_bytes())?;
     files::write_atomic(&dir.join("steps.csv"), &step_csv(v)?)?;
@@ -56,15 +59,18 @@ pub fn write_vetting(dir: &Path, v: &Vetting, task: &TaskParams) -> Result<(), O
         .report
         .trials
         .iter()
-        .map(|t| Trajectory {
-            label: format!("trial {}", t.trial),
-            points: path(
-                task.start_pose(),
+        .map(|t| {
+            let steps = || {
                 v.steps
                     .iter()
                     .filter(|s| s.trial == t.trial)
-                    .map(|s| &s.record),
-            ),
+                    .map(|s| &s.record)
+            };
+            Trajectory {
+                label: format!("trial {}", t.trial),
+                points: path(task.start_pose(), steps()),
+                falls: falls(steps()),
+            }
         })
         .collect();
     files::write_plot(
@@ -76,6 +82,8 @@ pub fn write_vetting(dir: &Path, v: &Vetting, task: &TaskParams) -> Result<(), O
             task.goal_radius,
         ),
     )?;
+    // With `replay`, the traces and the page (docs/replay.md); nothing otherwise.
+    trace::write_traces(dir, v, task)?;
     Ok(())
 }
 

@@ -6,8 +6,9 @@ use std::error::Error as StdError;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
+use crate::kit::lines::CROSS_HALF;
 use crate::kit::render::{Area, DrawResult};
-use crate::kit::style::{FONT, LEGEND_ROW_H, LEGEND_TEXT_SIZE, MARGIN, TITLE_SIZE};
+use crate::kit::style::{SeriesLook, FONT, LEGEND_ROW_H, LEGEND_TEXT_SIZE, MARGIN, TITLE_SIZE};
 
 /// What a legend entry shows next to its label.
 #[derive(Clone, Copy)]
@@ -29,6 +30,13 @@ pub(crate) enum Swatch {
     },
     /// A small dot: one point of a scatter.
     Speck(RGBColor),
+    /// A series' line in its look (solid or dashed), `width` px wide.
+    Series {
+        look: SeriesLook,
+        width: u32,
+    },
+    /// An ×: a marked event (a fall) on a line.
+    Cross(RGBColor),
 }
 
 /// Point markers of a [`Swatch::Marked`] series.
@@ -165,6 +173,36 @@ fn draw_swatch(area: &Area, swatch: Swatch, x: i32, yc: i32) -> DrawResult {
         }
         Swatch::Speck(color) => {
             area.draw(&Circle::new((x + SWATCH_W / 2, yc), 3, color.filled()))?;
+        }
+        Swatch::Series { look, width } => {
+            let style = look.color.stroke_width(width);
+            match look.dash {
+                None => area.draw(&PathElement::new(vec![(x, yc), (x1, yc)], style))?,
+                Some((on, off)) => {
+                    // The first dashes of the line's own pattern, cut at the swatch's end
+                    // (a dash longer than the swatch shows as a solid swatch with a gap).
+                    let (on, off) = (on as i32, off as i32);
+                    let mut a = x;
+                    while a < x1 {
+                        let b = (a + on).min(x1);
+                        area.draw(&PathElement::new(vec![(a, yc), (b, yc)], style))?;
+                        a = b + off;
+                    }
+                }
+            }
+        }
+        Swatch::Cross(color) => {
+            let (c, h) = (x + SWATCH_W / 2, CROSS_HALF);
+            for (pen, w) in [(WHITE, 4), (color, 2)] {
+                area.draw(&PathElement::new(
+                    vec![(c - h, yc - h), (c + h, yc + h)],
+                    pen.stroke_width(w),
+                ))?;
+                area.draw(&PathElement::new(
+                    vec![(c - h, yc + h), (c + h, yc - h)],
+                    pen.stroke_width(w),
+                ))?;
+            }
         }
     }
     Ok(())

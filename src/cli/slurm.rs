@@ -1,0 +1,222 @@
+//! `gaitlab experiment FILE --slurm`: the experiment as a Slurm job array whose tasks run
+//! its shards (and a second one for sweep and family units), and a merge job after them
+//! (docs/cluster.md). Writes the scripts into `--out`'s `slurm/`, and with `--submit`
+//! submits them; the scripts themselves are built by the lab
+//! (`gaitlab_lab::experiment::slurm`).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use clap::Args;
+
+use super::experiment::{ExperimentArgs, Seeds};
+use gaitlab_lab::experiment::resume::{self, Entry};
+use gaitlab_lab::experiment::slurm::{self, Scripts, ShardUnits, SlurmJob, DEFAULT_CPUS_PER_TASK};
+use gaitlab_lab::experiment::ExperimentFile;
+
+/// The flags of `experiment --slurm`.
+#[derive(Args, Debug)]
+pub struct SlurmArgs {
+    /// Instead of running the experiment, write a Slurm job array that runs it in shards
+    /// (slurm/shards.sbatch under --out) and the job that merges them (slurm/merge.sbatch);
+    /// --out must be on a filesystem every node sees. See docs/cluster.md.
+    #[arg(long)]
+    pub slurm: bool,
+    /// Slurm partition of the jobs [default: the cluster's default partition].
+    #[arg(long, value_name = "P", requires = "slurm")]
+    pub partition: Option<String>,
+    /// Tasks in the job array, each running one shard (a part of the units of work)
+    /// [default: one per learning run, seeds × arms].
+    #[arg(long = "array-size", value_name = "N", requires = "slurm")]
+    pub array_size: Option<usize>,
+    /// Wall-clock limit of each task and of the merge, HH:MM:SS or D-HH:MM:SS
+    /// [default: the partition's].
+    #[arg(long, value_name = "HH:MM:SS", requires = "slurm")]
+    pub time: Option<String>,
+    /// CPUs of each task; its shard runs that many units at once (--jobs) [default: 2].
+    #[arg(long = "cpus-per-task", value_name = "N", requires = "slurm")]
+    pub cpus_per_task: Option<u32>,
+    /// Submit the scripts with sbatch (the merge after every task succeeded), and print
+    /// the job ids.
+    #[arg(long, requires = "slurm")]
+    pub submit: bool,
+}
+
+/// `--seeds` as the command line gives them back: runs of consecutive seeds as ranges,
+/// in the order given (the order is part of the experiment).
+pub fn seeds_arg(seeds: &[u64]) -> String {
+    let mut parts = Vec::new();
+    let mut i = 0;
+    while i < seeds.len() {
+        let mut j = i;
+        while j + 1 < seeds.len() && seeds[j].checked_add(1) == Some(seeds[j + 1]) {
+            j += 1;
+        }
+        parts.push(if j > i {
+            format!("{}-{}", seeds[i], seeds[j])
+        } else {
+            seeds[i].to_string()
+        });
+        i = j + 1;
+    }
+    parts.join(",")
+}
+
+fn absolute(path: &Path, what: &str) -> Result<PathBuf> {
+    std::path::absolute(path).with_context(|| format!("{what} {}", path.display()))
+}
+
+/// The flags given to this run that change the experiment, for the shards' command line.
+fn experiment_args(a: &ExperimentArgs) -> Result<Vec<String>> {
+    let mut args = Vec::new();
+    if let Some(Seeds(seeds)) = &a.seeds {
+        args.extend(["--seeds".to_string(), seeds_arg(seeds)]);
+    }
+    for s in &a.set {
+        args.extend(["--set".to_string(), s.clone()]);
+    }
+    if let Some(b) = &a.boat_params {
+        let b = absolute(b, "--boat-params")?;
+        args.extend([
+            "--boat-params".to_string(),
+            b.to_string_lossy().into_owned(),
+        ]);
+    }
+    Ok(args)
+}
+
+/// The shell commands that submit `scripts` by hand, each after the one before.
+fn submit_commands(scripts: &Scripts) -> String {
+    let q = |p: &Path| slurm::shell_quote(&p.to_string_lossy());
+    let mut line = format!("id=$(sbatch --parsable {})", q(&scripts.shards));
+    if let Some(f) = &scripts.sweep_family {
+        line += &format!(
+            " && id=$(sbatch --parsable --dependency=afterok:${{id%%;*}} {})",
+            q(f)
+        );
+    }
+    line + &format!(
+        " && sbatch --dependency=afterok:${{id%%;*}} {}",
+        q(&scripts.merge)
+    )
+}
+
+/// Write (and with --submit, submit) the job array of `exp`, the experiment as this
+/// command line runs it, into `out`.
+pub fn run(a: &ExperimentArgs, exp: &ExperimentFile, out: &Path) -> Result<()> {
+    let s = &a.slurm;
+    // The jobs run the shards and the merge themselves, and continue a run begun in --out.
+    for (given, flag) in [
+        (a.shard.is_some(), "--shard"),
+        (a.merge, "--merge"),
+        (a.resume, "--resume"),
+    ] {
+        if given {
+            anyhow::bail!(
+                "--slurm with {flag}: the jobs it writes run every shard and the merge themselves, and a run begun in --out is continued without --resume (complete units are skipped); give --slurm without {flag}"
+            );
+        }
+    }
+    let shard_units = ShardUnits::of(exp);
+    let array_size = s
+        .array_size
+        .unwrap_or_else(|| slurm::default_array_size(shard_units));
+    slurm::check_array_size(array_size, shard_units)?;
+    if let Some(p) = &s.partition {
+        slurm::check_partition(p)?;
+    }
+    if let Some(t) = &s.time {
+        slurm::check_time(t)?;
+    }
+    let cpus_per_task = s.cpus_per_task.unwrap_or(DEFAULT_CPUS_PER_TASK);
+    slurm::check_cpus(cpus_per_task)?;
+    let out = absolute(out, "--out")?;
+    slurm::check_out(&out)?;
+    let sbatch = if s.submit {
+        let path = std::env::var_os("PATH");
+        Some(
+            slurm::find_on_path("sbatch", path.as_deref())
+                .ok_or(slurm::SlurmError::SbatchMissing)?,
+        )
+    } else {
+        None
+    };
+    let job = SlurmJob {
+        name: exp.name.clone(),
+        binary: std::env::current_exe().context("the path of this gaitlab binary")?,
+        file: absolute(&a.file, "the experiment file")?,
+        out: out.clone(),
+        experiment_args: experiment_args(a)?,
+        array_size,
+        all_seeds_units: shard_units.all_seeds,
+        partition: s.partition.clone(),
+        time: s.time.clone(),
+        cpus_per_task,
+    };
+    // The output directory is prepared now, as a shard would: a directory of another
+    // experiment is refused here rather than in every task, and the tasks find the run
+    // record of the experiment they run (docs/decisions.md §10). A run begun earlier is
+    // kept: submitted again, the tasks skip its complete units.
+    resume::prepare(&out, exp, Entry::Shard)?;
+    let scripts = job.write()?;
+    let second = job.second_pass();
+    say!(
+        "{}: {} units of work; a job array of {array_size} tasks ({cpus_per_task} CPU{} each){}, then a merge job:",
+        exp.name,
+        resume::unit_count(exp),
+        if cpus_per_task == 1 { "" } else { "s" },
+        if second > 0 {
+            format!(", then {second} of them again for the sweep and family units, which need every seed learned")
+        } else {
+            String::new()
+        }
+    );
+    for p in [
+        Some(&scripts.shards),
+        scripts.sweep_family.as_ref(),
+        Some(&scripts.merge),
+    ]
+    .into_iter()
+    .flatten()
+    {
+        say!("  {}", p.display());
+    }
+    let Some(sbatch) = sbatch else {
+        say!(
+            "Submit them from a Slurm login node (docs/cluster.md), or run this command again with --submit:\n  {}",
+            submit_commands(&scripts)
+        );
+        return Ok(());
+    };
+    let ids = slurm::submit(sbatch.as_os_str(), &scripts)?;
+    let second = match &ids.sweep_family {
+        Some(id) => format!(", the second array as job {id}"),
+        None => String::new(),
+    };
+    say!(
+        "Submitted the array as job {}{second} and the merge as job {}, each after every task before it has succeeded.\n\
+         Watch them: squeue -j {all}    afterwards (with accounting): sacct -j {all}\n\
+         Logs in {}; the results in {} when job {} is done.",
+        ids.shards,
+        ids.merge,
+        job.dir().display(),
+        out.display(),
+        ids.merge,
+        all = ids.ids(),
+    );
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::seeds_arg;
+
+    #[test]
+    fn seeds_come_back_as_ranges_in_their_order() {
+        assert_eq!(seeds_arg(&[1, 2, 3, 9]), "1-3,9");
+        assert_eq!(seeds_arg(&[11, 12, 13, 5, 7, 8]), "11-13,5,7-8");
+        assert_eq!(seeds_arg(&[3, 2, 1]), "3,2,1");
+        assert_eq!(seeds_arg(&[u64::MAX]), u64::MAX.to_string());
+        assert_eq!(seeds_arg(&[]), "");
+    }
+}
