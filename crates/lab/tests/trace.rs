@@ -4,49 +4,19 @@
 //! finds them from a directory, a vetting.json or a trace file, and names what is
 //! missing.
 
-use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
-use gaitlab_core::robot::RobotSpec;
-use gaitlab_core::task::TaskParams;
-use gaitlab_lab::learning::{learn, summarize, LearningParams};
+mod common;
+use common::{learned, vet_with};
+
+use gaitlab_core::oct1b::OCT1B_URDF;
 use gaitlab_lab::provenance::sha256_hex;
 use gaitlab_lab::ruleset::RuleSetFile;
 use gaitlab_lab::vetting::trace::{read_traces, write_replay};
-use gaitlab_lab::vetting::{vet, write_vetting, PhysicsTarget, VetSettings, Vetting, TRACE_SCHEMA};
+use gaitlab_lab::vetting::{write_vetting, VetSettings, Vetting, TRACE_SCHEMA};
 use gaitlab_lcs::episode::Mode;
 use gaitlab_physics::{Overrides, PhysicsParams};
 use serde_json::Value;
 
-fn learned(seed: u64, episodes: usize, max_steps: usize) -> (RuleSetFile, String) {
-    let params = LearningParams {
-        task: TaskParams {
-            max_steps,
-            ..TaskParams::default()
-        },
-        ..LearningParams::default()
-    };
-    let run = learn(&RobotSpec::oct1b(), &params, seed, episodes, &mut |_| {});
-    let summary = summarize(seed, &run.history, run.system.len());
-    let file = RuleSetFile::new(
-        &run.system,
-        seed,
-        episodes,
-        EMBEDDED_URDF_LABEL.into(),
-        params,
-        summary,
-    );
-    let text = file.to_json().unwrap();
-    (file, text)
-}
-
 fn vetted(file: &RuleSetFile, text: &str, replay: bool) -> Vetting {
-    let physics = PhysicsParams::default();
-    let overrides = Overrides::default();
-    let target = PhysicsTarget {
-        urdf_xml: OCT1B_URDF,
-        urdf_label: EMBEDDED_URDF_LABEL,
-        overrides: &overrides,
-        physics: &physics,
-    };
     let settings = VetSettings {
         trials: 2,
         mode: Mode::Frozen,
@@ -54,15 +24,7 @@ fn vetted(file: &RuleSetFile, text: &str, replay: bool) -> Vetting {
         replay_frame_every: 25,
         ..VetSettings::default()
     };
-    vet(
-        file,
-        text.as_bytes(),
-        "rules.json",
-        &target,
-        &settings,
-        &|| {},
-    )
-    .unwrap()
+    vet_with(file, text, &Overrides::default(), &settings).unwrap()
 }
 
 fn listing(dir: &std::path::Path) -> Vec<String> {

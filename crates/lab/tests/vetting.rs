@@ -1,65 +1,16 @@
 //! Vetting a learned rule set on the physics model (src/vetting.rs): the report's hashes,
 //! verdict and figures, determinism, frozen trials, overrides, and bad input.
 
+mod common;
+use common::{learned, vet_with};
+
 use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
-use gaitlab_core::robot::RobotSpec;
-use gaitlab_core::task::TaskParams;
-use gaitlab_lab::learning::{learn, summarize, LearningParams};
 use gaitlab_lab::provenance::sha256_hex;
-use gaitlab_lab::ruleset::RuleSetFile;
-use gaitlab_lab::vetting::{
-    vet, write_vetting, PhysicsTarget, VetError, VetReport, VetSettings, Vetting, SCHEMA,
-};
+use gaitlab_lab::vetting::{vet, write_vetting, PhysicsTarget, VetReport, VetSettings, SCHEMA};
 use gaitlab_lcs::episode::Mode;
 use gaitlab_physics::Overrides;
 use gaitlab_physics::PhysicsParams;
 use std::path::Path;
-
-/// A rule set learned on the boat, as `learn` would save it, with its JSON text.
-fn learned(seed: u64, episodes: usize, max_steps: usize) -> (RuleSetFile, String) {
-    let params = LearningParams {
-        task: TaskParams {
-            max_steps,
-            ..TaskParams::default()
-        },
-        ..LearningParams::default()
-    };
-    let run = learn(&RobotSpec::oct1b(), &params, seed, episodes, &mut |_| {});
-    let summary = summarize(seed, &run.history, run.system.len());
-    let file = RuleSetFile::new(
-        &run.system,
-        seed,
-        episodes,
-        EMBEDDED_URDF_LABEL.into(),
-        params,
-        summary,
-    );
-    let text = file.to_json().unwrap();
-    (file, text)
-}
-
-fn vet_with(
-    file: &RuleSetFile,
-    text: &str,
-    overrides: &Overrides,
-    settings: &VetSettings,
-) -> Result<Vetting, VetError> {
-    let physics = PhysicsParams::default();
-    let target = PhysicsTarget {
-        urdf_xml: OCT1B_URDF,
-        urdf_label: EMBEDDED_URDF_LABEL,
-        overrides,
-        physics: &physics,
-    };
-    vet(
-        file,
-        text.as_bytes(),
-        "rules.json",
-        &target,
-        settings,
-        &|| {},
-    )
-}
 
 fn settings(trials: usize, mode: Mode) -> VetSettings {
     VetSettings {

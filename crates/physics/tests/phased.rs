@@ -1,24 +1,16 @@
 //! Phased execution on the rapier model (docs/transfer.md "Phased execution"): a move runs
 //! as its phases, one after another, and the power stroke runs at `stroke_speed`.
 
+mod common;
+use common::{cmd, rng};
+
 use gaitlab_core::action::Command;
 use gaitlab_core::body::{Body, Pose};
 use gaitlab_core::execution::{Controller, Execution};
-use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
-use gaitlab_core::robot::RobotSpec;
-use gaitlab_physics::{PhysicsModel, PhysicsParams};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
+use gaitlab_physics::PhysicsModel;
 
 fn model(execution: Execution, stroke_speed: f64) -> PhysicsModel {
-    PhysicsModel::new(
-        &RobotSpec::oct1b(),
-        OCT1B_URDF,
-        EMBEDDED_URDF_LABEL,
-        PhysicsParams::default(),
-    )
-    .expect("the embedded URDF loads")
-    .with_controller(Controller {
+    common::model().with_controller(Controller {
         execution,
         stroke_speed,
     })
@@ -29,8 +21,8 @@ fn model(execution: Execution, stroke_speed: f64) -> PhysicsModel {
 fn run(execution: Execution, stroke_speed: f64, to: &str) -> (f64, f64, bool, Pose) {
     let mut m = model(execution, stroke_speed);
     m.reset(&Command::STANDING, Pose::default()).unwrap();
-    let to: Command = to.parse().unwrap();
-    let o = m.execute(&to, &mut ChaCha8Rng::seed_from_u64(0)).unwrap();
+    let to = cmd(to);
+    let o = m.execute(&to, &mut rng()).unwrap();
     let err = o
         .joints_deg
         .iter()
@@ -71,11 +63,11 @@ fn phased_moves_are_bit_identical_run_to_run() {
     let trace = || {
         let mut m = model(Execution::LandLiftSweep, 0.7);
         m.reset(&Command::STANDING, Pose::default()).unwrap();
-        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let mut rng = rng();
         ["23232323", "32323232", "11111111", "21212121"]
             .iter()
             .map(|c| {
-                let o = m.execute(&c.parse().unwrap(), &mut rng).unwrap();
+                let o = m.execute(&cmd(c), &mut rng).unwrap();
                 let p = o.pose.unwrap();
                 [
                     p.x.to_bits(),

@@ -1,6 +1,9 @@
 //! Behaviour of the rapier3d model of OCT1-b (src/physics.rs): standing, the paper's
 //! Example 1 and the turning sign, falls, real foot contacts, determinism, bad input.
 
+mod common;
+use common::{cmd, model, rng};
+
 use gaitlab_core::action::{Command, Leg, N_LEGS};
 use gaitlab_core::body::{Body, Observation, Pose};
 use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
@@ -8,26 +11,6 @@ use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::stability::command_margin;
 use gaitlab_physics::Overrides;
 use gaitlab_physics::{PhysicsError, PhysicsModel, PhysicsParams};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-
-fn model() -> PhysicsModel {
-    PhysicsModel::new(
-        &RobotSpec::oct1b(),
-        OCT1B_URDF,
-        EMBEDDED_URDF_LABEL,
-        PhysicsParams::default(),
-    )
-    .expect("the embedded URDF loads")
-}
-
-fn cmd(s: &str) -> Command {
-    s.parse().expect("a valid command")
-}
-
-fn rng() -> ChaCha8Rng {
-    ChaCha8Rng::seed_from_u64(0)
-}
 
 fn pose(o: &Observation) -> Pose {
     o.pose.expect("the physics model knows its pose")

@@ -4,33 +4,14 @@
 //! the URDF geometry where the simulation has it, and the same frames for a fall
 //! replayed from its record as for one simulated again.
 
+mod common;
+use common::{cmd, model, rng};
+
 use gaitlab_core::action::{Command, N_LEGS};
 use gaitlab_core::body::{Body, Pose};
-use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
-use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::stability::support_margin;
-use gaitlab_physics::{Frame, PhysicsModel, PhysicsParams, Shape};
+use gaitlab_physics::{Frame, Shape};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-
-fn model() -> PhysicsModel {
-    PhysicsModel::new(
-        &RobotSpec::oct1b(),
-        OCT1B_URDF,
-        EMBEDDED_URDF_LABEL,
-        PhysicsParams::default(),
-    )
-    .expect("the embedded URDF loads")
-}
-
-fn cmd(s: &str) -> Command {
-    s.parse().expect("a valid command")
-}
-
-fn rng() -> ChaCha8Rng {
-    ChaCha8Rng::seed_from_u64(0)
-}
 
 /// A short walk: two stable moves and a fall (every right leg lifted) with its set-back.
 const WALK: [&str; 3] = ["21212121", "12121212", "11113333"];

@@ -164,14 +164,17 @@ pub(crate) fn polylines(svg: &str, color: RGBColor) -> Vec<Vec<(i32, i32)>> {
     elements(svg, "polyline")
         .into_iter()
         .filter(|l| attr(l, "stroke") == hex(color))
-        .map(|l| {
-            attr(l, "points")
-                .split_whitespace()
-                .map(|p| {
-                    let (x, y) = p.split_once(',').unwrap();
-                    (x.parse().unwrap(), y.parse().unwrap())
-                })
-                .collect()
+        .map(points)
+        .collect()
+}
+
+/// A polyline element's `points`, as pixel points.
+pub(crate) fn points(polyline: &str) -> Vec<(i32, i32)> {
+    attr(polyline, "points")
+        .split_whitespace()
+        .map(|p| {
+            let (x, y) = p.split_once(',').unwrap();
+            (x.parse().unwrap(), y.parse().unwrap())
         })
         .collect()
 }

@@ -231,7 +231,7 @@ fn draw_paths(chart: &mut ArenaChart, trajectories: &[Trajectory]) -> DrawResult
 mod tests {
     use super::*;
     use crate::kit::style::PALETTE;
-    use crate::testing::{assert_svg, attr, elements, hex, polylines, texts};
+    use crate::testing::{assert_svg, attr, elements, hex, points, polylines, texts};
 
     /// A straight path from (0, 0) to (1, 1), `n` points.
     fn diagonal(label: &str, n: u32) -> Trajectory {
@@ -254,15 +254,7 @@ mod tests {
             .filter(|l| {
                 attr(l, "stroke") == hex(color) && attr(l, "stroke-width") == width.to_string()
             })
-            .map(|l| {
-                attr(l, "points")
-                    .split_whitespace()
-                    .map(|p| {
-                        let (x, y) = p.split_once(',').unwrap();
-                        (x.parse().unwrap(), y.parse().unwrap())
-                    })
-                    .collect()
-            })
+            .map(points)
             .collect()
     }
 
