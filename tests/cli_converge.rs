@@ -16,6 +16,11 @@ dt = 0.005
 solver_iterations = 2
 pgs_iterations = 4
 joints = "multibody"
+[finer]
+dt = 0.005
+solver_iterations = 4
+pgs_iterations = 4
+joints = "multibody"
 [[candidate]]
 dt = 0.01
 solver_iterations = 1
@@ -50,8 +55,18 @@ fn a_tiny_study_writes_its_table_and_is_reproducible() {
     assert!(printed.contains("| multibody 10 ms 1×4 |"), "{printed}");
     let json = std::fs::read_to_string(dir.path().join("a/convergence.json")).unwrap();
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
-    assert_eq!(v["schema"], 1);
+    assert_eq!(v["schema"], 2);
     assert_eq!(v["commands"], 6);
+    assert!(
+        printed.contains("multibody 5 ms 4×4 (finer run)"),
+        "{printed}"
+    );
+    // The tolerances are the reference's own spread times the criteria.
+    let t = &v["tolerances"];
+    let spread = t["spread"]["forward_cm"].as_f64().unwrap();
+    assert!(spread > 0.0, "{t}");
+    assert_eq!(t["move_rms"]["forward_cm"].as_f64().unwrap(), 1.5 * spread);
+    assert!(v["finer"]["standing_agreement"].is_null());
     // The reference agrees with itself; no rule sets were asked for.
     assert_eq!(v["reference"]["standing_agreement"], 1.0);
     assert!(v["candidates"][0]["frozen"].is_null());
@@ -89,6 +104,14 @@ fn bad_study_files_are_clear_errors() {
             "rope",
         ),
         (format!("{TINY}colour = 2\n"), "colour"),
+        (
+            format!("{TINY}[criteria]\nmove_rms_cm = 0.2\n"),
+            "unknown field `move_rms_cm`",
+        ),
+        (
+            format!("{TINY}[criteria]\nmove_rms_spread = -1.5\n"),
+            "criteria.move_rms_spread must be a finite number >= 0, got -1.5",
+        ),
     ] {
         let study = write(dir.path(), &text);
         let o = gaitlab()

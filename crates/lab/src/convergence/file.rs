@@ -46,6 +46,15 @@ impl Setting {
         )
     }
 
+    /// No longer a step, no fewer iterations or sweeps than `other`, and not the same.
+    pub fn is_finer_than(&self, other: &Setting) -> bool {
+        self.dt <= other.dt
+            && self.solver_iterations >= other.solver_iterations
+            && self.pgs_iterations >= other.pgs_iterations
+            && (self.dt, self.solver_iterations, self.pgs_iterations)
+                != (other.dt, other.solver_iterations, other.pgs_iterations)
+    }
+
     /// Solver iterations per simulated second: the work that dominates a multibody step
     /// (its mass matrix is rebuilt once per iteration), used to rank settings by cost
     /// without a clock.
@@ -54,31 +63,34 @@ impl Setting {
     }
 }
 
-/// The thresholds a candidate must meet against the reference to be chosen.
+/// The thresholds a candidate must meet to be chosen. Each is stated against what the
+/// reference itself resolves, measured in the same study by its finer run (`[finer]`):
+/// rapier does not converge below that spread at any affordable setting, so a stricter
+/// threshold would reject settings for noise (docs/physics.md "Convergence").
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Criteria {
-    /// Largest |sideways motion| of Example 1, m (the move is mirror-symmetric: exact
-    /// physics gives zero). Default 0.0005.
-    pub example_1_sideways_m: f64,
-    /// Largest |rotation| of Example 1, degrees. Default 0.05.
-    pub example_1_rotation_deg: f64,
+    /// Example 1's |sideways motion| and |rotation| at most this many times the noise
+    /// floor: the larger asymmetry of the reference and its finer run (the move is
+    /// mirror-symmetric, so exact physics gives zero). Default 1.
+    pub example_1_symmetry: f64,
+    /// Example 1's forward motion within this fraction of the reference's. Default 0.03.
+    pub example_1_forward: f64,
     /// Smallest share of from-standing verdicts equal to the reference's. Default 0.99.
     pub standing_agreement: f64,
-    /// Largest RMS difference of per-move forward and sideways motion, cm. Default 0.2.
-    pub move_rms_cm: f64,
-    /// Largest RMS difference of per-move rotation, degrees. Default 0.5.
-    pub move_rms_deg: f64,
+    /// Per-move RMS differences from the reference (forward, sideways, rotation, each)
+    /// at most this many times the reference's own spread: its RMS difference from its
+    /// finer run on the same moves. Default 1.5.
+    pub move_rms_spread: f64,
 }
 
 impl Default for Criteria {
     fn default() -> Self {
         Criteria {
-            example_1_sideways_m: 0.0005,
-            example_1_rotation_deg: 0.05,
+            example_1_symmetry: 1.0,
+            example_1_forward: 0.03,
             standing_agreement: 0.99,
-            move_rms_cm: 0.2,
-            move_rms_deg: 0.5,
+            move_rms_spread: 1.5,
         }
     }
 }
@@ -110,6 +122,10 @@ pub struct StudyFile {
     pub criteria: Criteria,
     /// The setting every candidate is compared with; it must be finer than each.
     pub reference: Setting,
+    /// A finer run of the reference: what the reference itself resolves (its Example 1
+    /// asymmetry and per-move spread), against which the criteria are stated. It must
+    /// be finer than the reference. Measured on Example 1 and the design's moves only.
+    pub finer: Setting,
     #[serde(rename = "candidate")]
     pub candidates: Vec<Setting>,
 }
@@ -181,16 +197,19 @@ impl StudyFile {
                 .map_err(|e| format!("{name}: {}", e.replace("physics.", "")))
         };
         check("reference", &self.reference)?;
+        check("finer", &self.finer)?;
         let r = &self.reference;
+        if !self.finer.is_finer_than(r) {
+            return Err(format!(
+                "finer ({}) must be finer than the reference ({}): a step no longer, \
+                 and no fewer solver iterations or PGS sweeps",
+                self.finer.label(),
+                r.label()
+            ));
+        }
         for (i, c) in self.candidates.iter().enumerate() {
             check(&format!("candidate[{i}]"), c)?;
-            // Finer: no longer a step, no fewer iterations or sweeps, and not the same.
-            let finer = r.dt <= c.dt
-                && r.solver_iterations >= c.solver_iterations
-                && r.pgs_iterations >= c.pgs_iterations
-                && (r.dt, r.solver_iterations, r.pgs_iterations)
-                    != (c.dt, c.solver_iterations, c.pgs_iterations);
-            if !finer {
+            if !r.is_finer_than(c) {
                 return Err(format!(
                     "reference ({}) must be finer than candidate[{i}] ({}): a step no longer, \
                      and no fewer solver iterations or PGS sweeps",
@@ -201,10 +220,9 @@ impl StudyFile {
         }
         let c = &self.criteria;
         for (name, v) in [
-            ("criteria.example_1_sideways_m", c.example_1_sideways_m),
-            ("criteria.example_1_rotation_deg", c.example_1_rotation_deg),
-            ("criteria.move_rms_cm", c.move_rms_cm),
-            ("criteria.move_rms_deg", c.move_rms_deg),
+            ("criteria.example_1_symmetry", c.example_1_symmetry),
+            ("criteria.example_1_forward", c.example_1_forward),
+            ("criteria.move_rms_spread", c.move_rms_spread),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("{name} must be a finite number >= 0, got {v}"));
@@ -224,7 +242,7 @@ impl StudyFile {
 mod tests {
     use super::*;
 
-    const MIN: &str = "name = \"t\"\n[reference]\ndt = 0.001\nsolver_iterations = 8\npgs_iterations = 8\njoints = \"multibody\"\n[[candidate]]\ndt = 0.01\nsolver_iterations = 1\npgs_iterations = 4\njoints = \"multibody\"\n";
+    const MIN: &str = "name = \"t\"\n[reference]\ndt = 0.001\nsolver_iterations = 8\npgs_iterations = 8\njoints = \"multibody\"\n[finer]\ndt = 0.0005\nsolver_iterations = 8\npgs_iterations = 8\njoints = \"multibody\"\n[[candidate]]\ndt = 0.01\nsolver_iterations = 1\npgs_iterations = 4\njoints = \"multibody\"\n";
 
     #[test]
     fn a_minimal_file_takes_the_defaults() {
@@ -246,6 +264,33 @@ mod tests {
             "dt = 0.01\nsolver_iterations = 1\npgs_iterations = 4",
         );
         assert!(StudyFile::from_toml(&same, Path::new("s.toml")).is_err());
+        // The finer run must be finer than the reference.
+        let coarse_finer = MIN.replace("dt = 0.0005", "dt = 0.002");
+        let e = StudyFile::from_toml(&coarse_finer, Path::new("s.toml")).unwrap_err();
+        assert!(e.to_string().contains("s.toml: finer (multibody 2 ms"), "{e}");
+        let no_finer = MIN.replace("[finer]\ndt = 0.0005\nsolver_iterations = 8\npgs_iterations = 8\njoints = \"multibody\"\n", "");
+        let e = StudyFile::from_toml(&no_finer, Path::new("s.toml")).unwrap_err();
+        assert!(e.to_string().contains("finer"), "{e}");
+    }
+
+    #[test]
+    fn an_unknown_criterion_or_a_negative_spread_is_named() {
+        let with = |criteria: &str| {
+            StudyFile::from_toml(&format!("{MIN}[criteria]\n{criteria}\n"), Path::new("s.toml"))
+        };
+        let e = with("move_rms_cm = 0.2").unwrap_err().to_string();
+        assert!(e.starts_with("s.toml: ") && e.contains("move_rms_cm"), "{e}");
+        let e = with("move_rms_spread = -1.5").unwrap_err().to_string();
+        assert!(e.contains("criteria.move_rms_spread must be a finite number >= 0, got -1.5"), "{e}");
+        let e = with("example_1_forward = -0.03").unwrap_err().to_string();
+        assert!(e.contains("criteria.example_1_forward"), "{e}");
+        let e = with("example_1_symmetry = nan").unwrap_err().to_string();
+        assert!(e.contains("criteria.example_1_symmetry"), "{e}");
+        let e = with("standing_agreement = 1.5").unwrap_err().to_string();
+        assert!(e.contains("criteria.standing_agreement"), "{e}");
+        let ok = with("move_rms_spread = 2.0\nexample_1_forward = 0.05").unwrap();
+        assert_eq!(ok.criteria.move_rms_spread, 2.0);
+        assert_eq!(ok.criteria.example_1_symmetry, 1.0);
     }
 
     #[test]

@@ -2,8 +2,9 @@
 //! (docs/physics.md "Convergence"). Every candidate setting (time step, solver iterations,
 //! PGS sweeps, joint formulation) is measured against a finer reference on Example 1,
 //! on commands executed from standing, on the calibration design's moves and, when it
-//! passes those, on the vetting of the paper protocol's learned rule sets; the cheapest
-//! setting meeting every criterion is named.
+//! passes those, on the vetting of the paper protocol's learned rule sets; the criteria
+//! are stated against the reference's own spread, measured by a finer run of it; the
+//! cheapest setting meeting every criterion is named.
 //!
 //! Modules: `file` (the study's TOML), `measure` (one setting's measures), `report`
 //! (comparison, criteria, choice, table).
@@ -17,7 +18,7 @@ use std::path::Path;
 use serde::Serialize;
 
 pub use file::{Criteria, Setting, StudyFile, StudyFileError};
-pub use report::{SettingResult, Study};
+pub use report::{SettingResult, Study, Tolerances};
 
 use crate::crosscheck::sample_commands;
 use crate::experiment::protocol::learn_all;
@@ -93,24 +94,27 @@ pub fn run_and_write(
     let commands = sample_commands(study.commands, study.seed);
     let mut timings = Vec::new();
     let overrides = Overrides::default();
-    let measure = |setting: &Setting, timings: &mut Vec<Timing>| {
+    let measure = |setting: &Setting, commands: &[Command], timings: &mut Vec<Timing>| {
         measure_setting(
-            study, setting, &overrides, &robot, &commands, progress, timings,
+            study, setting, &overrides, &robot, commands, progress, timings,
         )
     };
     let vet = |m: &mut Measured| vet_setting(m, &overrides, &rule_sets, progress);
-    let mut reference = measure(&study.reference, &mut timings)?;
+    // The finer run measures what the reference resolves: Example 1 and the moves.
+    let finer = measure(&study.finer, &[], &mut timings)?;
+    let mut reference = measure(&study.reference, &commands, &mut timings)?;
+    let tolerances = Tolerances::new(&study.criteria, &reference, &finer);
     if !rule_sets.is_empty() {
         vet(&mut reference)?;
     }
     let mut candidates = Vec::new();
     for c in &study.candidates {
-        let mut m = measure(c, &mut timings)?;
-        let cheap = compare(&m, &reference, &commands, &study.criteria);
+        let mut m = measure(c, &commands, &mut timings)?;
+        let cheap = compare(&m, &reference, &commands, &tolerances);
         if !rule_sets.is_empty() && (study.vet_all || cheap.checks.cheap()) {
             vet(&mut m)?;
         }
-        candidates.push(compare(&m, &reference, &commands, &study.criteria));
+        candidates.push(compare(&m, &reference, &commands, &tolerances));
     }
     let chosen = report::choose(&candidates).map(|c| c.label.clone());
     let result = Study {
@@ -120,8 +124,10 @@ pub fn run_and_write(
         commands: commands.len(),
         transitions: study.transitions,
         criteria: study.criteria,
+        tolerances,
         rule_sets: study.rule_sets.as_ref().map(|p| p.display().to_string()),
-        reference: compare(&reference, &reference, &commands, &study.criteria),
+        reference: compare(&reference, &reference, &commands, &tolerances),
+        finer: compare(&finer, &reference, &commands, &tolerances),
         candidates,
         chosen,
     };
@@ -182,13 +188,15 @@ fn measure_setting(
     let example_1 = example_1(&target).map_err(err)?;
     (progress.on_phase)(&format!("{label}: from standing"), commands.len() as u64);
     let standing = from_standing(&target, commands, progress.on_unit).map_err(err)?;
-    timings.push(Timing {
-        setting: label.clone(),
-        simulated_s: standing.simulated_s,
-        busy_s: standing.busy_s,
-        ms_per_simulated_s: 1e3 * standing.busy_s / standing.simulated_s.max(1e-9),
-        real_time_factor: standing.simulated_s / standing.busy_s.max(1e-9),
-    });
+    if !commands.is_empty() {
+        timings.push(Timing {
+            setting: label.clone(),
+            simulated_s: standing.simulated_s,
+            busy_s: standing.busy_s,
+            ms_per_simulated_s: 1e3 * standing.busy_s / standing.simulated_s.max(1e-9),
+            real_time_factor: standing.simulated_s / standing.busy_s.max(1e-9),
+        });
+    }
     (progress.on_phase)(&format!("{label}: moves"), study.transitions as u64);
     let moves = design_moves(&target, robot, study.transitions, progress.on_unit).map_err(err)?;
     Ok(Measured {

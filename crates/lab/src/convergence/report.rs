@@ -9,7 +9,7 @@ use gaitlab_core::action::Command;
 use gaitlab_core::stats::rms;
 
 /// Version of `convergence.json`.
-pub const SCHEMA: u32 = 1;
+pub const SCHEMA: u32 = 2;
 
 /// How many disagreeing commands a result names.
 const MAX_EXAMPLES: usize = 20;
@@ -22,6 +22,54 @@ pub struct MoveRms {
     pub rotation_deg: f64,
 }
 
+/// The criteria made absolute: what the reference and its finer run resolve, scaled as
+/// the criteria say. A candidate is judged against these.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Tolerances {
+    /// Example 1's noise floor: the larger |sideways| (mm) and |rotation| (°) of the
+    /// reference and its finer run, times `example_1_symmetry`.
+    pub example_1_sideways_mm: f64,
+    pub example_1_rotation_deg: f64,
+    /// The largest |forward − the reference's forward| of Example 1, cm.
+    pub example_1_forward_cm: f64,
+    pub standing_agreement: f64,
+    /// The reference's own per-move spread: its RMS difference from its finer run.
+    pub spread: MoveRms,
+    /// The largest per-move RMS difference from the reference: the spread times
+    /// `move_rms_spread`.
+    pub move_rms: MoveRms,
+}
+
+impl Tolerances {
+    /// The tolerances of `criteria`, from the reference's measures `r` and its finer
+    /// run's `f`.
+    pub fn new(criteria: &Criteria, r: &Measured, f: &Measured) -> Self {
+        let spread = move_rms(f, r);
+        let k = criteria.move_rms_spread;
+        let s = criteria.example_1_symmetry;
+        Tolerances {
+            example_1_sideways_mm: s * r
+                .example_1
+                .sideways_mm
+                .abs()
+                .max(f.example_1.sideways_mm.abs()),
+            example_1_rotation_deg: s * r
+                .example_1
+                .rotation_deg
+                .abs()
+                .max(f.example_1.rotation_deg.abs()),
+            example_1_forward_cm: criteria.example_1_forward * r.example_1.forward_cm.abs(),
+            standing_agreement: criteria.standing_agreement,
+            spread,
+            move_rms: MoveRms {
+                forward_cm: k * spread.forward_cm,
+                sideways_cm: k * spread.sideways_cm,
+                rotation_deg: k * spread.rotation_deg,
+            },
+        }
+    }
+}
+
 /// Which criteria a setting meets (None: not measured).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Checks {
@@ -29,6 +77,7 @@ pub struct Checks {
     pub standing: bool,
     pub moves: bool,
     pub frozen_verdicts: Option<bool>,
+    pub learning_verdicts: Option<bool>,
 }
 
 impl Checks {
@@ -39,7 +88,7 @@ impl Checks {
 
     /// Every criterion was measured and met.
     pub fn all(&self) -> bool {
-        self.cheap() && self.frozen_verdicts == Some(true)
+        self.cheap() && self.frozen_verdicts == Some(true) && self.learning_verdicts == Some(true)
     }
 }
 
@@ -51,9 +100,10 @@ pub struct SettingResult {
     pub iterations_per_second: f64,
     pub example_1: Example1,
     /// Of the commands executed from standing: how many ended stable, the share whose
-    /// verdict equals the reference's, and the first commands that differ.
+    /// verdict equals the reference's (None: not measured, the finer run), and the
+    /// first commands that differ.
     pub standing_stable: usize,
-    pub standing_agreement: f64,
+    pub standing_agreement: Option<f64>,
     pub standing_disagreements: Vec<String>,
     /// Simulated time and steps of the from-standing commands.
     pub standing_simulated_s: f64,
@@ -77,13 +127,22 @@ pub struct Measured {
     pub learning: Option<Vec<RuleSetRun>>,
 }
 
-/// Compare `m` with the reference's measures `r` (the reference compares with itself).
-pub fn compare(
-    m: &Measured,
-    r: &Measured,
-    commands: &[Command],
-    criteria: &Criteria,
-) -> SettingResult {
+/// RMS differences of `m`'s per-move motion from `r`'s.
+fn move_rms(m: &Measured, r: &Measured) -> MoveRms {
+    let diff = |f: fn(&Move) -> f64| -> f64 {
+        rms(m.moves.iter().zip(&r.moves).map(|(a, b)| f(a) - f(b)))
+    };
+    MoveRms {
+        forward_cm: diff(|m| m.0),
+        sideways_cm: diff(|m| m.1),
+        rotation_deg: diff(|m| m.2),
+    }
+}
+
+/// Compare `m` with the reference's measures `r` (the reference compares with itself)
+/// against the tolerances `t`.
+pub fn compare(m: &Measured, r: &Measured, commands: &[Command], t: &Tolerances) -> SettingResult {
+    let measured_standing = !m.standing.stable.is_empty();
     let same = m
         .standing
         .stable
@@ -91,7 +150,7 @@ pub fn compare(
         .zip(&r.standing.stable)
         .filter(|(a, b)| a == b)
         .count();
-    let agreement = same as f64 / commands.len().max(1) as f64;
+    let agreement = measured_standing.then(|| same as f64 / commands.len().max(1) as f64);
     let disagreements = commands
         .iter()
         .zip(m.standing.stable.iter().zip(&r.standing.stable))
@@ -99,27 +158,23 @@ pub fn compare(
         .take(MAX_EXAMPLES)
         .map(|(c, _)| c.to_string())
         .collect();
-    let diff = |f: fn(&Move) -> f64| -> f64 {
-        rms(m.moves.iter().zip(&r.moves).map(|(a, b)| f(a) - f(b)))
-    };
-    let move_rms = MoveRms {
-        forward_cm: diff(|m| m.0),
-        sideways_cm: diff(|m| m.1),
-        rotation_deg: diff(|m| m.2),
-    };
+    let move_rms = move_rms(m, r);
     let e = &m.example_1;
-    let frozen_verdicts = match (&m.frozen, &r.frozen) {
+    let verdicts = |a: &Option<Vec<RuleSetRun>>, b: &Option<Vec<RuleSetRun>>| match (a, b) {
         (Some(a), Some(b)) => Some(a.iter().map(|t| t.passed).eq(b.iter().map(|t| t.passed))),
         _ => None,
     };
     let checks = Checks {
-        example_1: e.sideways_mm.abs() <= criteria.example_1_sideways_m * 1e3
-            && e.rotation_deg.abs() <= criteria.example_1_rotation_deg,
-        standing: agreement >= criteria.standing_agreement,
-        moves: move_rms.forward_cm <= criteria.move_rms_cm
-            && move_rms.sideways_cm <= criteria.move_rms_cm
-            && move_rms.rotation_deg <= criteria.move_rms_deg,
-        frozen_verdicts,
+        example_1: e.stable
+            && e.sideways_mm.abs() <= t.example_1_sideways_mm
+            && e.rotation_deg.abs() <= t.example_1_rotation_deg
+            && (e.forward_cm - r.example_1.forward_cm).abs() <= t.example_1_forward_cm,
+        standing: agreement.is_some_and(|a| a >= t.standing_agreement),
+        moves: move_rms.forward_cm <= t.move_rms.forward_cm
+            && move_rms.sideways_cm <= t.move_rms.sideways_cm
+            && move_rms.rotation_deg <= t.move_rms.rotation_deg,
+        frozen_verdicts: verdicts(&m.frozen, &r.frozen),
+        learning_verdicts: verdicts(&m.learning, &r.learning),
     };
     SettingResult {
         label: m.setting.label(),
@@ -149,12 +204,16 @@ pub struct Study {
     pub commands: usize,
     pub transitions: usize,
     pub criteria: Criteria,
+    /// The criteria made absolute from the reference and its finer run.
+    pub tolerances: Tolerances,
     /// Where the rule sets came from (the experiment file), if any.
     pub rule_sets: Option<String>,
     pub reference: SettingResult,
+    /// The reference's finer run, compared with the reference: its spread.
+    pub finer: SettingResult,
     pub candidates: Vec<SettingResult>,
-    /// The candidate with the fewest solver iterations per simulated second (then the
-    /// fewest sweeps) that meets every criterion; None if none does.
+    /// The candidate with the fewest solver iterations (substeps) per simulated second
+    /// (then the fewest sweeps) that meets every criterion; None if none does.
     pub chosen: Option<String>,
 }
 
@@ -199,51 +258,80 @@ impl Study {
     /// The study table and, per rule set, the verdicts and falls under each setting
     /// that vetted them.
     pub fn markdown(&self) -> String {
+        let t = &self.tolerances;
         let c = &self.criteria;
         let mut s = format!(
-            "# {}\n\nReference: {}. {} commands executed from standing (seed {}), {} designed \
-             moves. Criteria: Example 1 sideways ≤ {} mm and rotation ≤ {}°; from-standing \
-             verdicts ≥ {} % equal to the reference's; per-move RMS ≤ {} cm (forward and \
-             sideways) and ≤ {}°; identical frozen verdicts on the rule sets.\n\n",
+            "# {}\n\nReference: {}; its finer run: {}. {} commands executed from standing \
+             (seed {}), {} designed moves.\n\nCriteria, stated against what the reference \
+             itself resolves: Example 1 |sideways| ≤ {:.3} mm and |rotation| ≤ {:.3}° ({} × \
+             the larger asymmetry of the reference and its finer run) and forward within \
+             {:.3} cm of the reference's ({} %); from-standing verdicts ≥ {} % equal to the \
+             reference's; per-move RMS ≤ {:.3} cm forward, {:.3} cm sideways and {:.3}° \
+             ({} × the reference's own spread: {:.3} cm, {:.3} cm, {:.3}° from its finer run); \
+             the rule sets' verdicts identical to the reference's, frozen and learning.\n\n",
             self.name,
             self.reference.label,
+            self.finer.label,
             self.commands,
             self.seed,
             self.transitions,
-            c.example_1_sideways_m * 1e3,
-            c.example_1_rotation_deg,
+            t.example_1_sideways_mm,
+            t.example_1_rotation_deg,
+            c.example_1_symmetry,
+            t.example_1_forward_cm,
+            c.example_1_forward * 100.0,
             c.standing_agreement * 100.0,
-            c.move_rms_cm,
-            c.move_rms_deg
+            t.move_rms.forward_cm,
+            t.move_rms.sideways_cm,
+            t.move_rms.rotation_deg,
+            c.move_rms_spread,
+            t.spread.forward_cm,
+            t.spread.sideways_cm,
+            t.spread.rotation_deg,
         );
         s.push_str(
-            "| setting | iterations/s | Ex 1 forward cm | Ex 1 sideways mm | Ex 1 rotation ° \
+            "| setting | substeps/s | Ex 1 forward cm | Ex 1 sideways mm | Ex 1 rotation ° \
              | standing agreement % | RMS Δv cm | RMS sideways cm | RMS Δθ ° \
              | frozen pass / goal / falls | learning pass / goal / falls | meets all |\n\
              |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|:---:|\n",
         );
-        for r in std::iter::once(&self.reference).chain(&self.candidates) {
+        let rows = [&self.finer, &self.reference]
+            .into_iter()
+            .chain(&self.candidates);
+        for r in rows {
             let e = &r.example_1;
             let is_ref = std::ptr::eq(r, &self.reference);
+            let is_finer = std::ptr::eq(r, &self.finer);
             s.push_str(&format!(
-                "| {}{} | {:.0} | {:.2} | {:+.3} | {:+.3} | {:.2} | {:.3} | {:.3} | {:.3} | {} | {} | {} |\n",
+                "| {}{} | {:.0} | {:.2} | {:+.3} | {:+.3} | {} | {:.3} | {:.3} | {:.3} | {} | {} | {} |\n",
                 r.label,
-                if is_ref { " (reference)" } else { "" },
+                if is_ref {
+                    " (reference)"
+                } else if is_finer {
+                    " (finer run)"
+                } else {
+                    ""
+                },
                 r.iterations_per_second,
                 e.forward_cm,
                 e.sideways_mm,
                 e.rotation_deg,
-                r.standing_agreement * 100.0,
+                r.standing_agreement
+                    .map_or("—".into(), |a| format!("{:.2}", a * 100.0)),
                 r.move_rms.forward_cm,
                 r.move_rms.sideways_cm,
                 r.move_rms.rotation_deg,
                 vetting_cell(&r.frozen),
                 vetting_cell(&r.learning),
-                if is_ref { "—" } else { mark(r.checks.all()) },
+                if is_ref || is_finer {
+                    "—"
+                } else {
+                    mark(r.checks.all())
+                },
             ));
         }
         s.push_str(&format!(
-            "\nChosen (fewest solver iterations per simulated second meeting every \
+            "\nChosen (fewest substeps per simulated second meeting every \
              criterion): **{}**.\n",
             self.chosen.as_deref().unwrap_or("none")
         ));
@@ -360,8 +448,8 @@ mod tests {
             &[true, false, false, false],
             &[(1.3, 0.0, 1.0, false), (0.7, 0.0, -1.0, false)],
         );
-        let c = compare(&m, &r, &commands(4), &Criteria::default());
-        assert_eq!(c.standing_agreement, 0.75);
+        let c = compare(&m, &r, &commands(4), &tolerances(&r));
+        assert_eq!(c.standing_agreement, Some(0.75));
         assert_eq!(c.standing_disagreements, vec![commands(4)[1].to_string()]);
         assert!((c.move_rms.forward_cm - 0.3).abs() < 1e-12);
         assert_eq!(c.move_rms.rotation_deg, 1.0);
@@ -370,17 +458,64 @@ mod tests {
         assert!(!c.checks.all());
     }
 
+    /// Tolerances from `r` and a finer run 0.2 cm / 0.1 cm / 0.4° off it per move, with
+    /// an Example 1 asymmetry of 0.3 mm and 0.02°.
+    fn tolerances(r: &Measured) -> Tolerances {
+        let mut f = measured(0.0005, 8, &[], &[]);
+        f.moves = r
+            .moves
+            .iter()
+            .map(|m| (m.0 + 0.2, m.1 - 0.1, m.2 + 0.4, m.3))
+            .collect();
+        f.example_1.sideways_mm = -0.3;
+        f.example_1.rotation_deg = 0.02;
+        Tolerances::new(&Criteria::default(), r, &f)
+    }
+
     #[test]
-    fn example_1_must_be_symmetric_within_the_criteria() {
+    fn tolerances_are_the_references_own_spread_times_the_criteria() {
+        let r = measured(0.001, 8, &[true], &[(1.0, 0.5, 2.0, false); 3]);
+        let t = tolerances(&r);
+        // Example 1: the larger of the reference's 0.1 mm / 0.01° and the finer run's
+        // 0.3 mm / 0.02°; forward 3 % of 7.5 cm.
+        assert!((t.example_1_sideways_mm - 0.3).abs() < 1e-12);
+        assert!((t.example_1_rotation_deg - 0.02).abs() < 1e-12);
+        assert!((t.example_1_forward_cm - 0.225).abs() < 1e-12);
+        assert!((t.spread.forward_cm - 0.2).abs() < 1e-12);
+        assert!((t.move_rms.forward_cm - 0.3).abs() < 1e-12);
+        assert!((t.move_rms.sideways_cm - 0.15).abs() < 1e-12);
+        assert!((t.move_rms.rotation_deg - 0.6).abs() < 1e-12);
+        // A candidate 0.29 cm off per move passes, 0.31 cm fails.
+        let off = |d: f64| {
+            let mut m = measured(0.002, 4, &[true], &[]);
+            m.moves = r.moves.iter().map(|x| (x.0 + d, x.1, x.2, x.3)).collect();
+            compare(&m, &r, &commands(1), &t).checks.moves
+        };
+        assert!(off(0.29) && !off(0.31));
+    }
+
+    #[test]
+    fn example_1_must_be_symmetric_and_as_long_within_the_tolerances() {
         let r = measured(0.001, 8, &[true], &[]);
+        let t = tolerances(&r);
         let mut m = measured(0.002, 4, &[true], &[]);
-        let criteria = Criteria::default();
-        assert!(compare(&m, &r, &commands(1), &criteria).checks.example_1);
-        m.example_1.sideways_mm = -0.6;
-        assert!(!compare(&m, &r, &commands(1), &criteria).checks.example_1);
-        m.example_1.sideways_mm = 0.0;
-        m.example_1.rotation_deg = 0.06;
-        assert!(!compare(&m, &r, &commands(1), &criteria).checks.example_1);
+        let check = |m: &Measured| compare(m, &r, &commands(1), &t).checks.example_1;
+        assert!(check(&m));
+        m.example_1.sideways_mm = -0.31;
+        assert!(!check(&m));
+        m.example_1.sideways_mm = 0.29;
+        assert!(check(&m));
+        m.example_1.rotation_deg = 0.021;
+        assert!(!check(&m));
+        m.example_1.rotation_deg = 0.0;
+        // 3 % of the reference's 7.5 cm: 7.3 passes, 7.2 does not.
+        m.example_1.forward_cm = 7.3;
+        assert!(check(&m));
+        m.example_1.forward_cm = 7.2;
+        assert!(!check(&m));
+        m.example_1.forward_cm = 7.5;
+        m.example_1.stable = false;
+        assert!(!check(&m));
     }
 
     #[test]
@@ -395,20 +530,25 @@ mod tests {
         };
         let mut r = measured(0.001, 8, &[true], &[]);
         r.frozen = Some(vec![run(true)]);
-        let with = |dt: f64, it: usize, frozen: Option<bool>| {
+        r.learning = Some(vec![run(true)]);
+        let t = tolerances(&r);
+        let with = |dt: f64, it: usize, frozen: Option<bool>, learning: Option<bool>| {
             let mut m = measured(dt, it, &[true], &[]);
             m.frozen = frozen.map(|p| vec![run(p)]);
-            compare(&m, &r, &commands(1), &Criteria::default())
+            m.learning = learning.map(|p| vec![run(p)]);
+            compare(&m, &r, &commands(1), &t)
         };
-        // 10 ms 1 iteration: cheapest but its frozen verdict differs; 5 ms 4 iterations
-        // (800/s) beats 2 ms 2 iterations (1000/s); unvetted settings are not chosen.
+        // 10 ms 1 substep: cheapest but its frozen verdict differs; 10 ms 2 substeps:
+        // its learning verdict differs; 5 ms 4 substeps (800/s) beats 2 ms 2 (1000/s);
+        // unvetted settings are not chosen.
         let candidates = vec![
-            with(0.01, 1, Some(false)),
-            with(0.002, 2, Some(true)),
-            with(0.005, 4, Some(true)),
-            with(0.01, 2, None),
+            with(0.01, 1, Some(false), Some(true)),
+            with(0.01, 2, Some(true), Some(false)),
+            with(0.002, 2, Some(true), Some(true)),
+            with(0.005, 4, Some(true), Some(true)),
+            with(0.004, 1, None, None),
         ];
         assert_eq!(choose(&candidates).unwrap().label, "multibody 5 ms 4×8");
-        assert!(choose(&candidates[..1]).is_none());
+        assert!(choose(&candidates[..2]).is_none());
     }
 }
