@@ -15,6 +15,12 @@
 //!   `experiments/paper.toml`) is the first of seeds 1..=10 whose trial does not reach
 //!   the goal in either mode, so both trials run the full 500 commands (asserted; seed 1
 //!   with the current code). Printed: seed, simulated time and falls of each trial.
+//! - Side by side with MuJoCo (docs/physics.md, "Performance"): the learning trial's
+//!   simulated seconds per wall second on one core, and, when `GAITLAB_PYTHON` names a
+//!   python with MuJoCo (`tests/mujoco/requirements.txt`), MuJoCo's raw step on the
+//!   robot `export-mjcf` writes, at 250 µs (where its Example 1 comes within 1 % of its
+//!   converged stride), timed in the same run by `tests/mujoco/speed.py`. Printed: both
+//!   real-time factors and their ratio.
 //! - `vet/all_10_rule_sets`: the vetting part of `gaitlab experiment
 //!   experiments/paper.toml`: the 10 rule sets of seeds 1..=10 (learned in setup) vetted
 //!   in parallel (rayon, as the lab does), default vet settings, no file output. Printed: how
@@ -201,6 +207,8 @@ fn vetting(c: &mut Criterion) {
         );
     }
 
+    side_by_side_with_mujoco(&reports[0]);
+
     let mut group = c.benchmark_group("vet");
     group.sample_size(10);
     group.sampling_mode(SamplingMode::Flat);
@@ -232,6 +240,64 @@ fn vetting(c: &mut Criterion) {
     group.throughput(Throughput::Elements(rule_sets.len() as u64));
     group.bench_function("all_10_rule_sets", |b| b.iter(|| black_box(vet_all())));
     group.finish();
+}
+
+/// MuJoCo's step at which its Example 1 stride comes within 1 % of its converged one
+/// (docs/physics.md, "A second engine: MuJoCo").
+const MUJOCO_STEP: f64 = 250e-6;
+
+/// Print the vetting trial's real-time factor on one core beside MuJoCo's raw step on
+/// the exported robot, timed now (when `GAITLAB_PYTHON` has MuJoCo).
+fn side_by_side_with_mujoco((trial, wall): &(gaitlab_lab::vetting::TrialReport, f64)) {
+    let ours = trial.simulated_time_s / wall;
+    eprintln!(
+        "vetting, one core: {:.1} s simulated in {wall:.2} s wall = {ours:.2} x real time \
+         ({:.0} ms per simulated second)",
+        trial.simulated_time_s,
+        1e3 / ours
+    );
+    let Some(python) = std::env::var_os("GAITLAB_PYTHON") else {
+        eprintln!("MuJoCo: GAITLAB_PYTHON is not set, no side-by-side figure");
+        return;
+    };
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let mjcf = dir.path().join("oct1b.xml");
+    let xml = gaitlab_physics::mjcf::to_mjcf(
+        OCT1B_URDF,
+        EMBEDDED_URDF_LABEL,
+        &gaitlab_physics::Overrides::default(),
+        PhysicsParams::default(),
+    )
+    .expect("the embedded robot exports");
+    std::fs::write(&mjcf, xml).expect("the MJCF is written");
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/mujoco/speed.py");
+    let o = std::process::Command::new(python)
+        .arg(&script)
+        .arg(&mjcf)
+        .arg("20")
+        .arg(MUJOCO_STEP.to_string())
+        .output()
+        .expect("the python runs");
+    let text = String::from_utf8_lossy(&o.stdout);
+    let factor = text
+        .split("real-time factor ")
+        .nth(1)
+        .and_then(|t| t.split(',').next())
+        .and_then(|t| t.trim().parse::<f64>().ok());
+    match factor {
+        Some(mj) => eprintln!(
+            "MuJoCo 4.0 raw step at {} us, one core: {mj:.2} x real time ({:.0} ms per \
+             simulated second); gaitlab vetting / MuJoCo = {:.2}",
+            MUJOCO_STEP * 1e6,
+            1e3 / mj,
+            ours / mj
+        ),
+        None => eprintln!(
+            "MuJoCo: speed.py gave no figure: {} {}",
+            text,
+            String::from_utf8_lossy(&o.stderr)
+        ),
+    }
 }
 
 criterion_group!(benches, physics, vetting);

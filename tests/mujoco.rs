@@ -37,19 +37,19 @@ const MUJOCO_MAX_STEP: f64 = 6.25e-5;
 const HEIGHT_TOLERANCE: f64 = 0.0015;
 
 /// Example 1's forward displacement: relative difference allowed. Converged, the engines
-/// differ by 2 % (MuJoCo 7.77 cm, rapier 7.59–7.63 cm at 1 ms or less); at the default
-/// physics by 2.1 %. rapier alone moves 7.00–7.66 cm over the settings a convergence
-/// study might pick (7.23 cm at 5 ms with 4 × 8 sweeps, 7.50 at 2 ms): 8 % passes every
-/// one tried but 10 ms with 4 × 8 sweeps (10.6 %), where rapier is 8 % short of its own
-/// converged value and the check should fail. (Friction, gains and masses barely move
-/// this figure: the unit tests in mjcf.rs check those values exactly, and the test
-/// below the masses and the kinematic tree.)
+/// differ by 2 % (MuJoCo 7.77 cm, rapier 7.63–7.67 cm at 1 ms or less); at the default
+/// physics (2 ms, 2 substeps) by 1.8 %. Since the servo ramp is exact within a step,
+/// rapier moves 7.57–7.67 cm at every setting of the convergence study (10 ms with one
+/// substep to 0.5 ms with eight; docs/physics.md), so 8 % leaves room only for a wrong
+/// export, not for a setting. (Friction, gains and masses barely move this figure: the
+/// unit tests in mjcf.rs check those values exactly, and the test below the masses and
+/// the kinematic tree.)
 const FORWARD_TOLERANCE: f64 = 0.08;
 
 /// Example 1 is mirror-symmetric (left and right legs do the same): MuJoCo must keep it
 /// straight, to these bounds (m sideways, rad of turn); it keeps it to 1e-15. A wrong
-/// axis or frame on one side of the export would break that. (rapier
-/// drifts 8.8 mm and 0.006 rad at the default settings, and 0.02 mm at 2 ms, 4 × 8.)
+/// axis or frame on one side of the export would break that. (rapier drifts 0.47 mm and
+/// 0.001 rad at the default settings, 7.2 mm at 10 ms with one substep.)
 const SIDEWAYS_TOLERANCE: f64 = 0.001;
 const YAW_TOLERANCE: f64 = 0.002;
 

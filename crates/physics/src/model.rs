@@ -8,12 +8,16 @@
 //!
 //! A command is executed as the servos would: every joint's motor target moves from the
 //! joint's present angle toward its Table 1 angle at the joint's URDF velocity limit, the
-//! motor force is capped at the URDF effort limit, and the step ends when every joint is
+//! motor force is capped at the URDF effort limit, and the move ends when every joint is
 //! within tolerance of its target and the body has come to rest, or when a time limit
 //! passes. Under a phased controller ([`Controller`], docs/transfer.md) the move runs as
 //! its phases, each driven the same way and ended when its joints are on target; the
-//! last also waits for rest. Nothing here reads a clock or a global RNG: the same inputs give a bit-identical
-//! trajectory.
+//! last also waits for rest. A step of `dt` is `solver_iterations` rapier steps of one
+//! substep each, every one given the ramp's target and velocity at its own end: rapier's
+//! implicit motor asks the joint to be at the target by the end of the (sub)step, so a
+//! target that moved once per step had the motors catch up in its first substeps, stop
+//! and go, and the stride depended on dt (docs/physics.md "How a command runs"). Nothing
+//! here reads a clock or a global RNG: the same inputs give a bit-identical trajectory.
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -447,7 +451,14 @@ impl PhysicsModel {
     }
 
     fn step_once(&mut self) {
-        self.world.pw.step();
+        for _ in 0..self.params.solver_iterations {
+            self.world.pw.step();
+        }
+        self.end_step();
+    }
+
+    /// Count a finished step of `dt` and record its frame if one is due.
+    fn end_step(&mut self) {
         self.steps += 1;
         if self.recording.as_ref().is_some_and(|r| r.due(self.steps)) {
             self.take_frame(true);
@@ -538,24 +549,31 @@ impl PhysicsModel {
         let mut target = if ramp { self.measured() } else { goal };
         // Consecutive steps the body has been still, up to this one.
         let mut still_for = 0u64;
+        let substeps = self.params.solver_iterations;
+        let h = dt / substeps as Real;
         for n in 1..=max_steps {
             let mut ramping = false;
-            for j in 0..N_JOINTS {
-                let speed = self.layout.joints[j].velocity * speed[j];
-                let d = goal[j] - target[j];
-                // The servo profile: constant speed to the goal, then hold. The ramp's speed
-                // is the motor's target velocity too, so the damping term does not drag.
-                let vel = if d.abs() <= speed * dt {
-                    target[j] = goal[j];
-                    0.0
-                } else {
-                    ramping = true;
-                    target[j] += speed * dt * d.signum();
-                    speed * d.signum()
-                };
-                self.set_motor(j, target[j], vel);
+            for _ in 0..substeps {
+                ramping = false;
+                for j in 0..N_JOINTS {
+                    let speed = self.layout.joints[j].velocity * speed[j];
+                    let d = goal[j] - target[j];
+                    // The servo profile: constant speed to the goal, then hold. Target
+                    // and velocity are the ramp's at the end of the substep, where
+                    // rapier's implicit motor asks the joint to be (docs/physics.md).
+                    let vel = if d.abs() <= speed * h {
+                        target[j] = goal[j];
+                        0.0
+                    } else {
+                        ramping = true;
+                        target[j] += speed * h * d.signum();
+                        speed * d.signum()
+                    };
+                    self.set_motor(j, target[j], vel);
+                }
+                self.world.pw.step();
             }
-            self.step_once();
+            self.end_step();
             if stop_on_fall && self.tilt() > self.params.fall_stop_tilt {
                 break;
             }

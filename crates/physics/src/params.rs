@@ -38,14 +38,20 @@ impl JointModel {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PhysicsParams {
-    /// Physics time step, s. Default 0.002 s (500 Hz); what coarser steps cost in
-    /// fidelity is tabled in docs/physics.md.
+    /// Physics time step, s: the controller's period (the servo ramp's targets, the rest
+    /// and fall tests, the replay's frames count in steps). Default 0.002 s (500 Hz),
+    /// with 2 substeps: the cheapest setting that meets every criterion of the
+    /// convergence study (`experiments/convergence.toml`, docs/physics.md "Convergence").
+    /// What coarser settings cost in fidelity is tabled there.
     pub dt: f64,
-    /// Constraint solver iterations (substeps) per step, rapier's `num_solver_iterations`.
-    /// Default 4. Each one rebuilds the multibody's mass matrix, most of a step's cost.
+    /// Substeps per step. Each is one rapier step of `dt / solver_iterations` with one
+    /// solver iteration (rapier's `num_solver_iterations` counts substeps too), given the
+    /// servo ramp's target and velocity at the substep's end, so that the ramp is exact
+    /// whatever the step. Default 2 (1 ms substeps). Each one rebuilds the multibody's
+    /// mass matrix, most of a step's cost.
     pub solver_iterations: usize,
-    /// Projected Gauss-Seidel sweeps within each solver iteration, rapier's
-    /// `num_internal_pgs_iterations`. Default 8: cheap next to the iterations, and with
+    /// Projected Gauss-Seidel sweeps within each substep, rapier's
+    /// `num_internal_pgs_iterations`. Default 8: cheap next to the substeps, and with
     /// too few a symmetric move drifts sideways.
     pub pgs_iterations: usize,
     /// How the robot's joints are simulated: `multibody` (reduced coordinates, exact
@@ -57,8 +63,7 @@ pub struct PhysicsParams {
     /// the paper's floor).
     pub ground_friction: f64,
     /// Position gain of the joint motors (ForceBased: an absolute gain), N·m/rad.
-    /// Default 1000: a joint holds its target within 0.001 rad under the robot's weight,
-    /// and follows a 5 rad/s ramp one step behind (0.01 rad at 500 Hz).
+    /// Default 1000: a joint holds its target within 0.001 rad under the robot's weight.
     pub motor_stiffness: f64,
     /// Velocity gain of the joint motors, N·m·s/rad. Default 5.
     pub motor_damping: f64,
@@ -111,7 +116,7 @@ impl Default for PhysicsParams {
     fn default() -> Self {
         PhysicsParams {
             dt: 0.002,
-            solver_iterations: 4,
+            solver_iterations: 2,
             pgs_iterations: 8,
             joints: JointModel::Multibody,
             ground_friction: 0.8,

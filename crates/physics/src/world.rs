@@ -359,8 +359,10 @@ pub(crate) fn build_world(
         ..PhysicsWorld::default()
     };
     let ip = &mut pw.integration_parameters;
-    ip.dt = params.dt as Real;
-    ip.num_solver_iterations = params.solver_iterations;
+    // Each step of `dt` runs as `solver_iterations` rapier steps of one substep each, so
+    // that the model can move the servo ramp's targets at every substep (model.rs `run`).
+    ip.dt = (params.dt / params.solver_iterations as f64) as Real;
+    ip.num_solver_iterations = 1;
     ip.num_internal_pgs_iterations = params.pgs_iterations;
     // Recycled contacts keep their `dist` from the last full update: a resting foot's
     // distance would freeze and the contact filter read stale values (docs/decisions.md §8).

@@ -121,6 +121,43 @@ fn example_1_all_feet_pushing_back_moves_the_body_forward() {
     assert!(o.stable && o.contacts == [true; N_LEGS], "{o:?}");
 }
 
+/// Example 1's forward motion under `params`.
+fn example_1_forward(params: PhysicsParams) -> f64 {
+    let mut m =
+        PhysicsModel::new(&RobotSpec::oct1b(), OCT1B_URDF, EMBEDDED_URDF_LABEL, params).unwrap();
+    let a = m.reset(&cmd("11111111"), Pose::default()).unwrap();
+    let b = m.move_to(&cmd("22222222")).unwrap();
+    pose(&a).displacement_to(&pose(&b)).forward_cm
+}
+
+#[test]
+fn the_servo_ramp_is_exact_within_a_step_so_the_stride_does_not_depend_on_dt() {
+    // Every substep gets the ramp's target and velocity at its own end
+    // (docs/physics.md "How a command runs"). When the targets moved once per step of
+    // 10 ms with 8 substeps, the motors caught up at the start of each step, stop and
+    // go, and the feet slipped: Example 1 made 6.73 cm at 10 ms against 7.55 at 2 ms.
+    let at = |dt: f64, substeps: usize| {
+        example_1_forward(PhysicsParams {
+            dt,
+            solver_iterations: substeps,
+            pgs_iterations: 8,
+            ..PhysicsParams::default()
+        })
+    };
+    let fine = at(0.002, 4);
+    for (dt, substeps) in [(0.01, 8), (0.005, 4), (0.004, 2), (0.01, 1)] {
+        let f = at(dt, substeps);
+        println!(
+            "Example 1 at {} ms, {substeps} substeps: {f:.3} cm (2 ms, 4: {fine:.3})",
+            dt * 1e3
+        );
+        assert!(
+            (f - fine).abs() < 0.02 * fine,
+            "{dt} s × {substeps}: {f} cm vs {fine}"
+        );
+    }
+}
+
 #[test]
 fn left_legs_pushing_back_and_right_legs_pulling_turn_the_body() {
     // Paper §4, Example 2: left legs 1 → 2 (push back while down), right legs 2 → 1 (swing

@@ -267,7 +267,10 @@ mod tests {
         // The finer run must be finer than the reference.
         let coarse_finer = MIN.replace("dt = 0.0005", "dt = 0.002");
         let e = StudyFile::from_toml(&coarse_finer, Path::new("s.toml")).unwrap_err();
-        assert!(e.to_string().contains("s.toml: finer (multibody 2 ms"), "{e}");
+        assert!(
+            e.to_string().contains("s.toml: finer (multibody 2 ms"),
+            "{e}"
+        );
         let no_finer = MIN.replace("[finer]\ndt = 0.0005\nsolver_iterations = 8\npgs_iterations = 8\njoints = \"multibody\"\n", "");
         let e = StudyFile::from_toml(&no_finer, Path::new("s.toml")).unwrap_err();
         assert!(e.to_string().contains("finer"), "{e}");
@@ -276,12 +279,21 @@ mod tests {
     #[test]
     fn an_unknown_criterion_or_a_negative_spread_is_named() {
         let with = |criteria: &str| {
-            StudyFile::from_toml(&format!("{MIN}[criteria]\n{criteria}\n"), Path::new("s.toml"))
+            StudyFile::from_toml(
+                &format!("{MIN}[criteria]\n{criteria}\n"),
+                Path::new("s.toml"),
+            )
         };
         let e = with("move_rms_cm = 0.2").unwrap_err().to_string();
-        assert!(e.starts_with("s.toml: ") && e.contains("move_rms_cm"), "{e}");
+        assert!(
+            e.starts_with("s.toml: ") && e.contains("move_rms_cm"),
+            "{e}"
+        );
         let e = with("move_rms_spread = -1.5").unwrap_err().to_string();
-        assert!(e.contains("criteria.move_rms_spread must be a finite number >= 0, got -1.5"), "{e}");
+        assert!(
+            e.contains("criteria.move_rms_spread must be a finite number >= 0, got -1.5"),
+            "{e}"
+        );
         let e = with("example_1_forward = -0.03").unwrap_err().to_string();
         assert!(e.contains("criteria.example_1_forward"), "{e}");
         let e = with("example_1_symmetry = nan").unwrap_err().to_string();
