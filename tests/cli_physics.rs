@@ -66,7 +66,7 @@ fn vet_writes_a_reproducible_report_and_its_exit_status_is_the_verdict() {
     assert_eq!(oa.status.code(), ob.status.code());
     let out = stdout(&oa);
     assert!(out.contains(if passed { "PASS" } else { "FAIL" }), "{out}");
-    assert_eq!(report["schema"], "gaitlab.vetting/1");
+    assert_eq!(report["schema"], "gaitlab.vetting/2");
     assert_eq!(report["parameters"]["seed"], 4);
     assert_eq!(report["parameters"]["task"]["max_steps"], 80);
     let sha = report["rules"]["sha256"].as_str().unwrap();
@@ -260,12 +260,10 @@ fn experiment_vets_every_rule_set_and_sweeps_a_parameter() {
     assert!(lines[1].starts_with("friction,0.4,") && lines[2].starts_with("friction,1.0,"));
     assert!(out.join("sweep.svg").exists());
     let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    let header = summary.lines().next().unwrap();
     assert!(
-        summary
-            .lines()
-            .next()
-            .unwrap()
-            .ends_with(",transferred,family_transferred,family_robots"),
+        header.contains(",transferred,cycle_commands,")
+            && header.ends_with(",cycle_reaches_goal,family_transferred,family_robots"),
         "{summary}"
     );
 }

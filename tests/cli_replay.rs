@@ -120,7 +120,7 @@ fn bad_replay_input_is_refused_with_one_line() {
     assert_error(&o, &["missing", "no such file or directory"]);
     let bad = dir.path().join("bad");
     std::fs::create_dir(&bad).unwrap();
-    write(&bad, "trace-1.json", "{\"schema\":\"gaitlab.vetting/1\"}");
+    write(&bad, "trace-1.json", "{\"schema\":\"gaitlab.vetting/2\"}");
     let o = gaitlab(&["replay", s(&bad)]);
     assert_error(&o, &["trial 1: not a trace", "gaitlab.trace/1"]);
 }

@@ -31,7 +31,9 @@ pub struct QuietArgs {
 #[derive(Args, Debug)]
 pub struct ControllerArgs {
     /// How a command's joints are sequenced: `simultaneous` (every joint at once, the
-    /// paper), or phased, `land-sweep-lift` or `land-lift-sweep` (docs/transfer.md)
+    /// paper), or phased, `land-sweep-lift`, `land-lift-sweep` or `land-lift-sweep-step`
+    /// (land-lift-sweep where a leg would be dragged forward on the ground it steps;
+    /// docs/transfer.md)
     /// [default: simultaneous, or the experiment file's `[controller]`].
     #[arg(long, value_name = "MODE")]
     pub execution: Option<Execution>,

@@ -202,7 +202,8 @@ pub fn run(a: ExperimentArgs) -> Result<()> {
         )
     });
     let pb = progress(
-        (exp.seeds.len() * (exp.episodes + exp.fine_tune_episodes)) as u64,
+        (exp.seeds.len() * (exp.episodes + exp.fine_tune_episodes + exp.grounding.episodes_total()))
+            as u64,
         a.progress.quiet,
         "episodes",
     );

@@ -12,7 +12,9 @@ use super::common::{mark_out, prepare_out, set_help, QuietArgs};
 use super::progress::{progress, Ticker};
 use gaitlab_core::limits;
 use gaitlab_lab::calibration::params_file as boat_params;
+use gaitlab_lab::grounding::file::CorrectionsFile;
 use gaitlab_lab::inputs;
+use gaitlab_lab::provenance::sha256_hex;
 use gaitlab_lab::vetting::{self, PhysicsTarget, VetSettings};
 use gaitlab_lcs::episode::Mode;
 use gaitlab_physics::overrides::Overrides;
@@ -75,6 +77,11 @@ pub struct VetArgs {
     /// part of the verdict) [default: the boat the rule set learned on].
     #[arg(long = "boat-params", value_name = "FILE")]
     pub boat_params: Option<PathBuf>,
+    /// Grounding corrections (the `corrections.json` a run with `[grounding]` writes)
+    /// added to that boat: moves it holds are predicted as measured. Refused when they
+    /// were measured on another URDF or under another controller than this vetting's.
+    #[arg(long, value_name = "FILE")]
+    pub corrections: Option<PathBuf>,
     #[command(flatten)]
     pub progress: QuietArgs,
 }
@@ -98,9 +105,11 @@ impl std::fmt::Debug for VetArgs {
         d.field("seed", &self.seed)
             .field("set", &self.set)
             .field("physics", &self.physics)
-            .field("boat_params", &self.boat_params)
-            .field("progress", &self.progress)
-            .finish()
+            .field("boat_params", &self.boat_params);
+        if let Some(c) = &self.corrections {
+            d.field("corrections", c);
+        }
+        d.field("progress", &self.progress).finish()
     }
 }
 
@@ -136,6 +145,21 @@ pub fn run(a: VetArgs) -> Result<ExitCode> {
     };
     limits::check_total_steps("--trials", a.trials, file.params.task.max_steps)
         .map_err(anyhow::Error::msg)?;
+    // Every input is read and checked before anything is written.
+    let (mut boat, mut boat_source) = match &a.boat_params {
+        Some(p) => (boat_params::load_params(p)?, p.display().to_string()),
+        None => (file.params.boat.clone(), "rule set".to_string()),
+    };
+    if let Some(p) = &a.corrections {
+        let c = CorrectionsFile::read(p)?;
+        c.check_matches(p, &sha256_hex(xml.as_bytes()), &file.params.controller)?;
+        boat.corrections = c.corrections;
+        if let Some(g) = c.legs {
+            boat.motion = gaitlab_boat::legs::MotionForm::Legs;
+            boat.legs = g;
+        }
+        boat_source = format!("{boat_source} + corrections {}", p.display());
+    }
     let total = (a.trials * file.params.task.max_steps) as u64;
     let dir = a
         .out
@@ -154,10 +178,6 @@ pub fn run(a: VetArgs) -> Result<ExitCode> {
     ));
     let started = Instant::now();
     let ticker = Ticker::new(&pb);
-    let (boat, boat_source) = match &a.boat_params {
-        Some(p) => (boat_params::load_params(p)?, p.display().to_string()),
-        None => (file.params.boat.clone(), "rule set".to_string()),
-    };
     let v = vetting::vet_with_boat(
         &file,
         &bytes,
@@ -175,6 +195,7 @@ pub fn run(a: VetArgs) -> Result<ExitCode> {
     if !v.report.verdict.passed {
         say!("  {}", v.report.verdict.reason);
     }
+    say!("  {}", v.report.cycle_screen.line());
     say!(
         "Report in {} ({:.2} s)",
         dir.join("vetting.json").display(),

@@ -3,9 +3,12 @@
 //!
 //! Files: `params` (p, q, c_v, c_θ and the options), `noise` (per-step noise and
 //! per-episode randomization), `table` (the measured motion table, a minimal model fitted
-//! to physics), `model` (eqs 16-25 and the `Body`). Dependencies run one way:
-//! model -> params -> {noise, table}.
+//! to physics), `corrections` (grounding corrections), `legs` (the legs boat: every foot
+//! on the ground), `model` (eqs 16-25 and the `Body`). Dependencies run one way:
+//! model -> params -> {noise, table, corrections, legs}.
 
+pub mod corrections;
+pub mod legs;
 pub mod model;
 pub mod noise;
 pub mod params;

@@ -15,6 +15,8 @@
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use crate::corrections::{Correction, CorrectionIndex};
+use crate::legs::{self, MotionForm};
 use crate::params::{BoatParams, Support, TurnConvention};
 use crate::table::{move_key, MotionEntry, MotionIndex};
 use gaitlab_core::action::{Command, Leg, LegAction, N_LEGS};
@@ -140,6 +142,49 @@ pub fn predict<'a>(
     }
 }
 
+/// [`predict`], with the grounding corrections: a move they hold (`correction`) moves
+/// as measured; any other, when there are corrections, by the boat's form with its
+/// forward motion times `unmeasured_forward` (the pessimistic prior). Also returns the
+/// spread (Δv cm, sideways cm, Δθ °) of a measured move, the table's or the correction's.
+///
+/// Under `boat.motion = "legs"` the boat's form is the legs boat's ([`crate::legs`]) on
+/// `robot` instead of eqs 21–22 (f and m stay eqs 19–20's, for the logs).
+pub fn corrected_predict(
+    params: &BoatParams,
+    robot: &RobotSpec,
+    index: &MotionIndex,
+    correction: Option<&Correction>,
+    execution: Execution,
+    from: &Command,
+    to: &Command,
+) -> (BoatMotion, f64, Option<[f64; 3]>) {
+    let (mut m, mut lateral, entry) = predict(params, index, execution, from, to);
+    if params.motion == MotionForm::Legs && entry.is_none() {
+        let k = legs::gained(legs::move_motion(robot, execution, from, to), &params.legs);
+        m.dv_cm = k.forward_cm;
+        m.dtheta_deg = k.turn_deg;
+        lateral = k.lateral_cm;
+    }
+    match correction {
+        Some(c) => {
+            m.dv_cm = c.dv_cm;
+            m.dtheta_deg = c.dtheta_deg;
+            (
+                m,
+                c.lateral_cm,
+                Some([c.sd_dv_cm, c.sd_lateral_cm, c.sd_dtheta_deg]),
+            )
+        }
+        None => {
+            if !params.corrections.is_empty() {
+                m.dv_cm *= params.unmeasured_forward;
+            }
+            let spread = entry.map(|e| [e.sd_dv_cm, e.sd_lateral_cm, e.sd_dtheta_deg]);
+            (m, lateral, spread)
+        }
+    }
+}
+
 /// Eqs (19)–(22) from the (left, right) transition counts.
 pub fn motion_of_counts(counts: [SideCounts; 2], params: &BoatParams) -> BoatMotion {
     let fl = side_force(counts[0], params.p, params.q);
@@ -192,8 +237,12 @@ pub struct BoatModel {
     episode: BoatParams,
     noise_rng: ChaCha8Rng,
     margins: MarginTable,
+    /// The robot's geometry, for the legs boat.
+    robot: RobotSpec,
     /// The measured table of the given parameters, indexed.
     index: MotionIndex,
+    /// The grounding corrections of the given parameters, indexed.
+    corrections: CorrectionIndex,
     controller: Controller,
     command: Command,
     pose: Pose,
@@ -212,14 +261,17 @@ impl BoatModel {
     /// the run's seed.
     pub fn for_run(robot: RobotSpec, params: BoatParams, seed: u64) -> Self {
         let index = MotionIndex::new(&params.table);
+        let corrections = CorrectionIndex::new(&params.corrections);
         let mut noise_rng = ChaCha8Rng::seed_from_u64(params.noise.seed.unwrap_or(seed));
         noise_rng.set_stream(NOISE_STREAM);
         BoatModel {
             given: params.clone(),
             episode: params,
             noise_rng,
-            margins: MarginTable::new(robot),
+            margins: MarginTable::new(robot.clone()),
+            robot,
             index,
+            corrections,
             controller: Controller::default(),
             command: Command::STANDING,
             pose: Pose::default(),
@@ -291,6 +343,9 @@ impl BoatModel {
     pub fn step(&mut self, to: &Command) -> BoatStep {
         let margin = self.margins.margin(to);
         let mut stable = is_stable(margin, self.episode.min_margin);
+        let correction = self
+            .corrections
+            .get(&self.given.corrections, &self.command, to);
         let execution = self.controller.execution;
         if stable && execution != Execution::Simultaneous {
             let min = self.episode.min_margin;
@@ -302,6 +357,8 @@ impl BoatModel {
             stable = is_stable(self.margins.margin(&a), self.episode.min_margin)
                 && is_stable(self.margins.margin(&b), self.episode.min_margin);
         }
+        // A move measured to fall on physics falls here too.
+        stable &= !correction.is_some_and(Correction::falls);
         if !stable {
             let none = BoatMotion {
                 f: 0.0,
@@ -316,22 +373,24 @@ impl BoatModel {
                 margin,
             };
         }
-        let (mut m, lateral_cm, entry) =
-            predict(&self.episode, &self.index, execution, &self.command, to);
+        let (mut m, lateral_cm, spread) = corrected_predict(
+            &self.episode,
+            &self.robot,
+            &self.index,
+            correction,
+            execution,
+            &self.command,
+            to,
+        );
         let heading = self.pose.theta;
         let mut lateral_m = lateral_cm / 100.0;
         let noise = &self.given.noise;
         if noise.has_step_noise() {
-            let n = match entry {
+            let n = match spread {
                 // Only what the measured entry does not predict: its own spread.
-                Some(e) => {
+                Some([dv, lat, th]) => {
                     let s = noise.table_spread;
-                    crate::noise::draw(
-                        &mut self.noise_rng,
-                        s * e.sd_dv_cm,
-                        s * e.sd_lateral_cm,
-                        s * e.sd_dtheta_deg,
-                    )
+                    crate::noise::draw(&mut self.noise_rng, s * dv, s * lat, s * th)
                 }
                 None => noise.draw_step(&mut self.noise_rng),
             };

@@ -3,6 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::corrections::Correction;
+use crate::legs::{LegsGains, MotionForm};
 use crate::noise::BoatNoise;
 use crate::table::MotionEntry;
 
@@ -67,6 +69,30 @@ pub struct BoatParams {
     /// model; any other move by eqs 16–22. Default: empty, the paper's linear boat.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub table: Vec<MotionEntry>,
+    /// Grounding corrections (`[[boat.corrections]]`, written by the grounding rounds,
+    /// docs/transfer.md "Grounding"): a move they hold moves as measured on the physics
+    /// model, with its measured spread as noise when `noise.table_spread` > 0, and falls
+    /// if most of its measurements fell. Default: none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub corrections: Vec<Correction>,
+    /// The pessimistic prior of a corrected boat: the forward motion of every move the
+    /// corrections do not hold is multiplied by this, in [0, 1], so that a move not yet
+    /// measured is never more attractive than the boat's own form says. Applies only when
+    /// there are corrections. Default 1 (the boat's form as it is).
+    #[serde(skip_serializing_if = "is_one")]
+    pub unmeasured_forward: f64,
+    /// Which form moves the boat: `linear` (default, eqs 16–22, the paper) or `legs`
+    /// (every foot on the ground with its lever arm; docs/transfer.md "The legs boat").
+    /// A measured table's or a correction's move moves as measured either way.
+    #[serde(skip_serializing_if = "crate::legs::skip_motion")]
+    pub motion: MotionForm,
+    /// The legs boat's gains (`[boat.legs]`), fitted by the grounding rounds.
+    #[serde(skip_serializing_if = "LegsGains::is_default")]
+    pub legs: LegsGains,
+}
+
+fn is_one(v: &f64) -> bool {
+    *v == 1.0
 }
 
 impl Default for BoatParams {
@@ -81,6 +107,10 @@ impl Default for BoatParams {
             support: Support::Final,
             noise: BoatNoise::default(),
             table: Vec::new(),
+            corrections: Vec::new(),
+            unmeasured_forward: 1.0,
+            motion: MotionForm::Linear,
+            legs: LegsGains::default(),
         }
     }
 }
@@ -108,7 +138,15 @@ impl BoatParams {
         if self.c_v == 0.0 {
             return Err("boat.c_v must not be 0 (the boat would never move forward)".into());
         }
+        if !(0.0..=1.0).contains(&self.unmeasured_forward) {
+            return Err(format!(
+                "boat.unmeasured_forward must be in [0, 1], got {}",
+                self.unmeasured_forward
+            ));
+        }
         self.noise.validate()?;
-        crate::table::validate(&self.table)
+        self.legs.validate()?;
+        crate::table::validate(&self.table)?;
+        crate::corrections::validate(&self.corrections)
     }
 }

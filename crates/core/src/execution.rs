@@ -29,14 +29,20 @@ pub enum Execution {
     /// Landing legs swing and land; lifting legs rise; then the power stroke; then the
     /// lifted legs swing in the air.
     LandLiftSweep,
+    /// As `land-lift-sweep`, and a leg on the ground that would be dragged forward (back
+    /// and down → forward and down) steps instead: it rises with the lifting legs, swings
+    /// forward in the air with them and lands last. No foot is ever dragged forward on
+    /// the ground, the move the paper's boat cannot see (docs/transfer.md "Stepping").
+    LandLiftSweepStep,
 }
 
 impl Execution {
     /// Every mode, in the order the docs table them.
-    pub const ALL: [Execution; 3] = [
+    pub const ALL: [Execution; 4] = [
         Execution::Simultaneous,
         Execution::LandSweepLift,
         Execution::LandLiftSweep,
+        Execution::LandLiftSweepStep,
     ];
 
     /// The name in TOML, JSON and on the command line.
@@ -45,6 +51,7 @@ impl Execution {
             Execution::Simultaneous => "simultaneous",
             Execution::LandSweepLift => "land-sweep-lift",
             Execution::LandLiftSweep => "land-lift-sweep",
+            Execution::LandLiftSweepStep => "land-lift-sweep-step",
         }
     }
 }
@@ -62,7 +69,7 @@ impl std::str::FromStr for Execution {
             .into_iter()
             .find(|e| e.name() == s)
             .ok_or_else(|| {
-                format!("unknown execution {s:?}; one of simultaneous, land-sweep-lift, land-lift-sweep")
+                format!("unknown execution {s:?}; one of simultaneous, land-sweep-lift, land-lift-sweep, land-lift-sweep-step")
             })
     }
 }
@@ -83,6 +90,8 @@ pub enum PhaseKind {
     Lift,
     /// Legs lifted by `Lift` swing in the air to their final β.
     LiftedSwing,
+    /// Legs that stepped forward instead of being dragged (`land-lift-sweep-step`) land.
+    StepLand,
 }
 
 /// One phase: drive every joint to `to`'s Table 1 angles and wait for them.
@@ -173,6 +182,11 @@ pub fn phases(execution: Execution, from: &Command, to: &Command) -> Vec<Phase> 
     let landing = |x: LegAction, y: LegAction| !x.is_down() && y.is_down();
     let sweeping = |x: LegAction, y: LegAction| x.is_down() && y.is_down();
     let lifting = |x: LegAction, y: LegAction| x.is_down() && !y.is_down();
+    // Down in both, back → forward: dragged forward unless it steps.
+    let dragged =
+        |x: LegAction, y: LegAction| x.is_down() && y.is_down() && !forward(x) && forward(y);
+    let stepping_sweep = |x: LegAction, y: LegAction| sweeping(x, y) && !dragged(x, y);
+    let stepping_lift = |x: LegAction, y: LegAction| lifting(x, y) || dragged(x, y);
     // Up, at the final β.
     let swung = |_: LegAction, y: LegAction| with(forward(y), false);
     let final_ = |_: LegAction, y: LegAction| y;
@@ -190,6 +204,13 @@ pub fn phases(execution: Execution, from: &Command, to: &Command) -> Vec<Phase> 
             phase(PhaseKind::Lift, &lifting, &raised);
             phase(PhaseKind::Sweep, &sweeping, &final_);
             phase(PhaseKind::LiftedSwing, &lifting, &final_);
+        }
+        Execution::LandLiftSweepStep => {
+            phase(PhaseKind::Lift, &stepping_lift, &raised);
+            phase(PhaseKind::Sweep, &stepping_sweep, &final_);
+            // A stepping leg's final action is down: it swings up, at its final β.
+            phase(PhaseKind::LiftedSwing, &stepping_lift, &swung);
+            phase(PhaseKind::StepLand, &dragged, &final_);
         }
         Execution::Simultaneous => unreachable!("handled above"),
     }
@@ -272,6 +293,46 @@ mod tests {
     }
 
     #[test]
+    fn a_leg_that_would_be_dragged_forward_steps_in_the_air() {
+        // L1 is dragged forward (2 → 1), L2 sweeps back (1 → 2), L3 lifts (1 → 3).
+        let p = phases(Execution::LandLiftSweepStep, &c("21111111"), &c("12311111"));
+        assert_eq!(
+            p.iter().map(|p| p.kind).collect::<Vec<_>>(),
+            [
+                PhaseKind::Lift,
+                PhaseKind::Sweep,
+                PhaseKind::LiftedSwing,
+                PhaseKind::StepLand
+            ]
+        );
+        // Lift: L1 up at its old β (3), L3 up at its old β (4). Sweep: L2 → 2 only.
+        // Swing: L1 to forward-up (4), L3 to 3. Land: L1 down forward (1).
+        assert_eq!(
+            targets(&p),
+            ["31411111", "32411111", "42311111", "12311111"]
+        );
+        // Without the rule L1 is dragged in the power stroke.
+        let p = phases(Execution::LandLiftSweep, &c("21111111"), &c("12311111"));
+        assert_eq!(targets(&p), ["21411111", "12411111", "12311111"]);
+        // No phase of the stepping mode moves a foot forward on the ground.
+        for (a, b) in [("22222222", "11111111"), ("21342134", "12431243")] {
+            let mut at = c(a);
+            for p in phases(Execution::LandLiftSweepStep, &at, &c(b)) {
+                for leg in Leg::ALL {
+                    let (x, y) = (at.leg(leg), p.to.leg(leg));
+                    assert!(
+                        !(x.is_down() && y.is_down() && !forward(x) && forward(y)),
+                        "{a}->{b}: {leg} dragged forward in {:?}",
+                        p.kind
+                    );
+                }
+                at = p.to;
+            }
+            assert_eq!(at, c(b));
+        }
+    }
+
+    #[test]
     fn empty_phases_are_skipped_and_a_null_move_is_one_phase() {
         // Only a power stroke: one phase.
         let p = phases(Execution::LandSweepLift, &c("11111111"), &c("22221111"));
@@ -291,8 +352,14 @@ mod tests {
             ("12341234", "43214321"),
             ("44441111", "11112222"),
             ("23142314", "41324132"),
+            ("22222222", "11111111"),
+            ("21342134", "12431243"),
         ];
-        for e in [Execution::LandSweepLift, Execution::LandLiftSweep] {
+        for e in [
+            Execution::LandSweepLift,
+            Execution::LandLiftSweep,
+            Execution::LandLiftSweepStep,
+        ] {
             for (a, b) in moves {
                 let mut at = c(a);
                 for p in phases(e, &at, &c(b)) {

@@ -25,6 +25,14 @@ pub struct TaskParams {
     pub goal_radius: f64,
     /// N_max: commands per episode before it is cut off (§3). Default 500.
     pub max_steps: usize,
+    /// The light sensor's resolution: the smallest relative change of intensity it
+    /// senses, |ΔI| / I. A command that changes the intensity by less earns neither the
+    /// local reward nor the local punishment, on every body. Default 0.001: a 10-bit
+    /// reading near full scale, and 1 mm of distance 1 m from the light (1.8 mm at the
+    /// goal's edge), well above the 10⁻⁹–10⁻⁷ m a move that does nothing makes on the
+    /// physics model and below the boat's smallest stroke (docs/decisions.md §15). 0 is
+    /// the strict comparison the paper prints.
+    pub light_resolution: f64,
 }
 
 impl Default for TaskParams {
@@ -38,6 +46,7 @@ impl Default for TaskParams {
             light_y: 0.0,
             goal_radius: 0.3,
             max_steps: 500,
+            light_resolution: 0.001,
         }
     }
 }
@@ -99,9 +108,12 @@ impl TaskParams {
             return Event::Goal;
         }
         let (ib, ia) = (self.intensity(&b), self.intensity(&a));
-        if ia > ib {
+        // Relative to the reading before, as a sensor with a resolution sees it; with a
+        // resolution of 0 this is the strict comparison ia > ib, ia < ib.
+        let change = (ia - ib) / ib;
+        if change > self.light_resolution {
             Event::Forward
-        } else if ia < ib {
+        } else if change < -self.light_resolution {
             Event::Backward
         } else {
             Event::Neutral
@@ -128,6 +140,12 @@ impl TaskParams {
             ));
         }
         crate::limits::check_count("task.max_steps", self.max_steps, crate::limits::MAX_STEPS)?;
+        if !(self.light_resolution.is_finite() && (0.0..1.0).contains(&self.light_resolution)) {
+            return Err(format!(
+                "task.light_resolution must be a relative change in [0, 1), got {}",
+                self.light_resolution
+            ));
+        }
         if self.in_goal(&self.start_pose()) {
             return Err("task: the start lies inside the goal area".into());
         }
@@ -169,6 +187,34 @@ mod tests {
     }
 
     #[test]
+    fn changes_below_the_sensors_resolution_earn_nothing() {
+        let t = TaskParams::default();
+        assert_eq!(t.light_resolution, 0.001);
+        let start = Some(Pose::default());
+        // 1 m from the light, |ΔI|/I = 2 d δ / (1 + d²) = δ per metre: 1 mm is the edge.
+        for (dx, event) in [
+            (1e-7, Event::Neutral),
+            (-1e-7, Event::Neutral),
+            (0.0009, Event::Neutral),
+            (-0.0009, Event::Neutral),
+            (0.0011, Event::Forward),
+            (-0.0011, Event::Backward),
+        ] {
+            assert_eq!(t.judge(start, &obs(dx, 0.0, true)), event, "dx {dx}");
+        }
+        // Resolution 0 is the strict comparison: any change counts.
+        let strict = TaskParams {
+            light_resolution: 0.0,
+            ..TaskParams::default()
+        };
+        assert_eq!(strict.judge(start, &obs(1e-9, 0.0, true)), Event::Forward);
+        assert_eq!(strict.judge(start, &obs(-1e-9, 0.0, true)), Event::Backward);
+        assert_eq!(strict.judge(start, &obs(0.0, 0.0, true)), Event::Neutral);
+        // A fall is punished however small the move.
+        assert_eq!(t.judge(start, &obs(0.0, 0.0, false)), Event::Fall);
+    }
+
+    #[test]
     fn goal_is_the_disc_around_the_light() {
         let t = TaskParams::default();
         assert!(t.in_goal(&Pose {
@@ -205,6 +251,16 @@ mod tests {
             ..TaskParams::default()
         };
         assert!(t.validate().unwrap_err().contains("start"));
+        for bad in [-0.001, 1.0, f64::NAN, f64::INFINITY] {
+            let t = TaskParams {
+                light_resolution: bad,
+                ..TaskParams::default()
+            };
+            assert!(
+                t.validate().unwrap_err().contains("task.light_resolution"),
+                "{bad}"
+            );
+        }
         assert!(TaskParams::default().validate().is_ok());
     }
 }

@@ -125,7 +125,7 @@ pub fn fine_tune<B: Body>(
 }
 
 /// Run `episodes` learning episodes on `body`, appending to the run's history.
-fn more_episodes<B: Body>(
+pub(crate) fn more_episodes<B: Body>(
     run: &mut LearningRun,
     body: &mut B,
     rng: &mut ChaCha8Rng,

@@ -11,6 +11,7 @@ pub mod experiment;
 pub mod family;
 pub mod files;
 pub mod gait_file;
+pub mod grounding;
 pub mod inputs;
 pub mod learning;
 pub mod mjcf_export;

@@ -195,15 +195,22 @@ fn bad_settings_and_bad_models_are_errors() {
 
 #[test]
 fn stopping_at_the_first_fall_keeps_the_verdict_and_ends_the_trial_there() {
-    // Seed 1 of the paper falls on physics; frozen, its trial is cheap to run in full.
-    let (file, text) = learned(1, 90, 500);
-    let full = vet_with(
-        &file,
-        &text,
-        &Overrides::default(),
-        &settings(1, Mode::Frozen),
-    )
-    .unwrap();
+    // The first of the paper's seeds whose rule set falls on physics, frozen (its trial is
+    // cheap to run in full).
+    let (file, text, full) = (1..=10)
+        .map(|seed| {
+            let (file, text) = learned(seed, 90, 500);
+            let full = vet_with(
+                &file,
+                &text,
+                &Overrides::default(),
+                &settings(1, Mode::Frozen),
+            )
+            .unwrap();
+            (file, text, full)
+        })
+        .find(|(_, _, v)| v.steps.iter().any(|s| !s.observation.stable))
+        .expect("a paper rule set falls on physics");
     let stop = VetSettings {
         stop_at_fall: true,
         ..settings(1, Mode::Frozen)
@@ -213,7 +220,7 @@ fn stopping_at_the_first_fall_keeps_the_verdict_and_ends_the_trial_there() {
         .steps
         .iter()
         .position(|s| !s.observation.stable)
-        .expect("seed 1 falls on physics")
+        .expect("it falls")
         + 1;
     assert!(!full.report.verdict.passed);
     assert_eq!(cut.report.verdict.passed, full.report.verdict.passed);

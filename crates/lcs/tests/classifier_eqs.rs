@@ -265,6 +265,37 @@ fn eq5_indefinite_lambda_weights_only_the_indefinite_rule() {
 }
 
 #[test]
+fn eq5_as_printed_lets_a_high_utility_rule_fire_far_from_its_condition() {
+    // The learned rule sets' case (docs/transfer.md, "The selection rule"): a rule at
+    // u = 1000 memorized in state A against a rule at u = 66 that matches state B
+    // exactly. In B the first rule's matching rate is at least e^{−T_m} (σ² ≤ 1 with
+    // w ≤ 1 and |x − v| ≤ d), while e^{(1000 − 66)/T} is e^{311}: the printed eq (5)
+    // picks it almost surely, with no cap or cut-off in between.
+    let mut cs = ClassifierSystem::new(ClassifierParams::default());
+    ranges_with_d(&mut cs, &[4.0; N_S]);
+    let a = [0.0; N_S];
+    let b = [4.0; N_S];
+    cs.insert_rule(a, ONES, 1000.0, cmd("22221111"));
+    cs.insert_rule(b, ONES, 66.0, cmd("11112222"));
+    // Every sensor a whole range away: σ² = 1, m = e^{−100}.
+    assert_close(cs.matching(1, &b), (-100.0f64).exp());
+    let p = cs.selection_probabilities(&b);
+    // P_far / P_near = e^{−100} e^{(1000 − 66)/3} = e^{211}: far beyond the sampler's
+    // e^{−50} cut-off (sampling.rs), so the far rule wins with probability 1 in f64.
+    let log_odds: f64 = -100.0 + (1000.0 - 66.0) / 3.0;
+    assert!(log_odds > 50.0);
+    assert_eq!(p[1], 1.0, "{p:?}");
+    assert_eq!((p[0], p[2]), (0.0, 0.0));
+    // At u = 300 instead the odds are e^{−100 + 78}: the matching rule wins.
+    let mut cs = ClassifierSystem::new(ClassifierParams::default());
+    ranges_with_d(&mut cs, &[4.0; N_S]);
+    cs.insert_rule(a, ONES, 300.0, cmd("22221111"));
+    cs.insert_rule(b, ONES, 66.0, cmd("11112222"));
+    let p = cs.selection_probabilities(&b);
+    assert_close(p[1] / p[2], (-100.0f64 + (300.0 - 66.0) / 3.0).exp());
+}
+
+#[test]
 fn eq5_is_safe_with_huge_utilities() {
     // exp(5000/3) overflows f64; the log-sum-exp form must not.
     assert!((5000.0f64 / 3.0).exp().is_infinite());

@@ -153,7 +153,7 @@ mod tests {
                 .starts_with("trace-3.json: not a trace: invalid JSON"),
             "{e}"
         );
-        let e = page(&[("v".into(), r#"{"schema":"gaitlab.vetting/1"}"#.into())]).unwrap_err();
+        let e = page(&[("v".into(), r#"{"schema":"gaitlab.vetting/2"}"#.into())]).unwrap_err();
         assert!(
             e.to_string().contains("expected \"gaitlab.trace/1\""),
             "{e}"

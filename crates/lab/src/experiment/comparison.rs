@@ -2,7 +2,7 @@
 //! `experiments/reality-gap.toml`): the paper's protocol runs once per arm, each arm
 //! learning on its own boat (the paper's parameters, calibrated on physics, calibrated
 //! with noise, ...), every arm's rule sets vetted on the same nominal robot and the same
-//! perturbed family; one table of transfer rates, steps, falls and heading drift.
+//! perturbed family; one table of transfer rates, steps, falls and turning (total and per cm walked).
 
 use std::path::Path;
 
@@ -10,6 +10,7 @@ use serde::Serialize;
 
 use crate::calibration::{self, Calibration};
 use crate::experiment::part::Part;
+use crate::experiment::summary::per_cm;
 use crate::experiment::{
     self, mean_falls, median_steps_to_goal, ExperimentError, ExperimentFile, ExperimentResult,
     Progress,
@@ -44,6 +45,9 @@ pub struct ArmResult {
     pub learn_on: LearnOn,
     pub episodes: usize,
     pub fine_tune_episodes: usize,
+    /// Its grounding rounds and their episodes (0: none).
+    pub grounding_rounds: usize,
+    pub grounding_episodes: usize,
     pub result: ExperimentResult,
 }
 
@@ -56,7 +60,7 @@ pub struct Comparison {
     pub calibration: Option<Calibration>,
     pub arms: Vec<ArmResult>,
     /// The family's trials ended at their first fall: its goals, steps, falls and
-    /// drift are partial.
+    /// turns are partial.
     pub family_stopped_at_fall: bool,
 }
 
@@ -69,19 +73,26 @@ pub struct ComparisonRow {
     pub c_v: f64,
     pub c_theta: f64,
     pub noise: bool,
-    /// The measured table's keys (0: the linear boat).
+    /// The measured table's keys (0: the boat's form only).
     pub table_keys: usize,
+    /// The boat's form: `linear` (eqs 16–22) or `legs`.
+    pub motion: String,
     pub execution: String,
     pub stroke_speed: f64,
     /// `boat` or `physics`, and the episodes there.
     pub learn_on: String,
     pub episodes: usize,
     pub fine_tune_episodes: usize,
+    /// Grounding rounds × their episodes (0: none).
+    pub grounding_rounds: usize,
+    pub grounding_episodes: usize,
     /// Runs that reached the goal in every late episode on the boat.
     pub learned: usize,
     pub runs: usize,
     /// Rule sets that transfer to the nominal physics robot.
     pub nominal_transferred: usize,
+    /// Rule sets whose gait's arc on physics reaches the goal (the cycle screen).
+    pub cycle_screen_passes: usize,
     pub nominal_reached_goal: usize,
     /// (rule set, robot) pairs of the perturbed family that transfer, and their number.
     pub family_transferred: usize,
@@ -94,15 +105,26 @@ pub struct ComparisonRow {
     /// Mean falls per trial.
     pub nominal_mean_falls: f64,
     pub family_mean_falls: f64,
-    /// Median |heading drift| over the trials, degrees.
-    pub nominal_median_abs_drift_deg: f64,
-    pub family_median_abs_drift_deg: f64,
+    /// Median |total turn| (unwrapped) over the trials, degrees.
+    pub nominal_median_abs_turn_deg: f64,
+    pub family_median_abs_turn_deg: f64,
+    /// Median |turn per cm walked| over the trials that walked, degrees per cm.
+    pub nominal_median_abs_turn_per_cm_deg: f64,
+    pub family_median_abs_turn_per_cm_deg: f64,
     /// Seeds whose rule set transferred to the nominal robot.
     pub nominal_seeds: String,
 }
 
-fn median_abs_drift(trials: &[&TrialReport]) -> f64 {
-    let mut v: Vec<f64> = trials.iter().map(|t| t.heading_drift_deg.abs()).collect();
+fn median_abs_turn(trials: &[&TrialReport]) -> f64 {
+    let mut v: Vec<f64> = trials.iter().map(|t| t.total_turn_deg.abs()).collect();
+    median(&mut v)
+}
+
+fn median_abs_turn_per_cm(trials: &[&TrialReport]) -> f64 {
+    let mut v: Vec<f64> = trials
+        .iter()
+        .filter_map(|t| t.turn_per_cm_deg.map(f64::abs))
+        .collect();
     median(&mut v)
 }
 
@@ -121,6 +143,10 @@ impl ArmResult {
             c_theta: self.boat.c_theta,
             noise: !self.boat.noise.is_off(),
             table_keys: self.boat.table.len(),
+            motion: match self.boat.motion {
+                gaitlab_boat::legs::MotionForm::Linear => "linear".into(),
+                gaitlab_boat::legs::MotionForm::Legs => "legs".into(),
+            },
             execution: self.controller.execution.name().into(),
             stroke_speed: self.controller.stroke_speed,
             learn_on: match self.learn_on {
@@ -129,9 +155,12 @@ impl ArmResult {
             },
             episodes: self.episodes,
             fine_tune_episodes: self.fine_tune_episodes,
+            grounding_rounds: self.grounding_rounds,
+            grounding_episodes: self.grounding_episodes,
             learned: r.learned(),
             runs: r.runs.len(),
             nominal_transferred: r.transferred(),
+            cycle_screen_passes: r.cycle_screen_passes(),
             nominal_reached_goal: nominal.iter().filter(|t| t.reached_goal).count(),
             family_transferred: fc.transferred,
             family_reached_goal: fc.reached_goal,
@@ -140,8 +169,10 @@ impl ArmResult {
             family_median_steps_to_goal: median_steps_to_goal(&family),
             nominal_mean_falls: mean_falls(&nominal),
             family_mean_falls: mean_falls(&family),
-            nominal_median_abs_drift_deg: median_abs_drift(&nominal),
-            family_median_abs_drift_deg: median_abs_drift(&family),
+            nominal_median_abs_turn_deg: median_abs_turn(&nominal),
+            family_median_abs_turn_deg: median_abs_turn(&family),
+            nominal_median_abs_turn_per_cm_deg: median_abs_turn_per_cm(&nominal),
+            family_median_abs_turn_per_cm_deg: median_abs_turn_per_cm(&family),
             nominal_seeds: r
                 .transfers
                 .iter()
@@ -215,6 +246,10 @@ pub fn arm_experiment(
         episodes: arm.episodes.unwrap_or(exp.episodes),
         learn_on: arm.learn_on.unwrap_or(exp.learn_on),
         fine_tune_episodes: arm.fine_tune_episodes.unwrap_or(exp.fine_tune_episodes),
+        grounding: arm
+            .grounding
+            .clone()
+            .unwrap_or_else(|| exp.grounding.clone()),
         arms: Vec::new(),
         ..exp.clone()
     }
@@ -282,7 +317,8 @@ pub fn run_part(
         let cal = cals.iter().find(|(c, _)| *c == controller).map(|(_, c)| c);
         let boat = arm_boat(exp, arm, cal);
         let arm_exp = arm_experiment(exp, arm, boat.clone());
-        let ticks = arm_exp.seeds.len() * (arm_exp.episodes + arm_exp.fine_tune_episodes);
+        let ticks = arm_exp.seeds.len()
+            * (arm_exp.episodes + arm_exp.fine_tune_episodes + arm_exp.grounding.episodes_total());
         (progress.on_arm)(&arm.name, ticks as u64);
         let result = experiment::run_part(&arm_exp, &out.join(&arm.name), progress, part)?;
         let all_seeds = if arm_exp.vet.enabled {
@@ -306,6 +342,8 @@ pub fn run_part(
             learn_on: arm_exp.learn_on,
             episodes: arm_exp.episodes,
             fine_tune_episodes: arm_exp.fine_tune_episodes,
+            grounding_rounds: arm_exp.grounding.rounds,
+            grounding_episodes: arm_exp.grounding.episodes,
             result,
         });
     }
@@ -367,8 +405,8 @@ impl Comparison {
             n
         );
         s.push_str(
-            "| boat model | p | c_v | c_θ | noise | learned on boat | transfer: nominal | transfer: family | reached goal: nominal / family | median steps to goal: nominal / family | mean falls: nominal / family | median \\|drift\\|: nominal / family | seeds that transfer (nominal) |\n\
-             |---|---:|---:|---:|:---:|---:|---:|---:|---:|---:|---:|---:|---|\n",
+            "| boat model | p | c_v | c_θ | noise | learned on boat | transfer: nominal | transfer: family | cycle screen | reached goal: nominal / family | median steps to goal: nominal / family | mean falls: nominal / family | median \\|total turn\\|: nominal / family | median \\|turn per cm\\|: nominal / family | seeds that transfer (nominal) |\n\
+             |---|---:|---:|---:|:---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n",
         );
         for a in &self.arms {
             let r = a.row();
@@ -376,7 +414,7 @@ impl Comparison {
             let fam = r.family_pairs > 0;
             let f = |text: String| if fam { text } else { "–".into() };
             s.push_str(&format!(
-                "| {} | {:.3} | {:.3} | {:.3} | {} | {} of {} | **{} of {}** | {} | {} / {} of {} | {} / {} | {:.1} / {} | {:.0}° / {} | {} |\n",
+                "| {} | {:.3} | {:.3} | {:.3} | {} | {} of {} | **{} of {}** | {} | {} of {} | {} / {} of {} | {} / {} | {:.1} / {} | {:.0}° / {} | {:.2}° / {} | {} |\n",
                 r.arm,
                 r.p,
                 r.c_v,
@@ -392,6 +430,8 @@ impl Comparison {
                     r.family_pairs,
                     100.0 * r.family_transferred as f64 / r.family_pairs.max(1) as f64
                 )),
+                r.cycle_screen_passes,
+                r.runs,
                 r.nominal_reached_goal,
                 f(r.family_reached_goal.to_string()),
                 r.family_pairs.max(r.runs),
@@ -399,8 +439,10 @@ impl Comparison {
                 opt_f(r.family_median_steps_to_goal),
                 r.nominal_mean_falls,
                 f(format!("{:.1}", r.family_mean_falls)),
-                r.nominal_median_abs_drift_deg,
-                f(format!("{:.0}°", r.family_median_abs_drift_deg)),
+                r.nominal_median_abs_turn_deg,
+                f(format!("{:.0}°", r.family_median_abs_turn_deg)),
+                r.nominal_median_abs_turn_per_cm_deg,
+                f(format!("{:.2}°", r.family_median_abs_turn_per_cm_deg)),
                 if r.nominal_seeds.is_empty() {
                     "none".into()
                 } else {
@@ -409,36 +451,45 @@ impl Comparison {
             ));
         }
         s.push_str(
-            "\nTransfer: the rule set reaches the goal on physics within the command cap with no fall (one trial, learning on, as the paper's trial motion). Family: every (rule set, perturbed robot) pair.\n",
+            "\nTransfer: the rule set reaches the goal on physics within the command cap with no fall (one trial, learning on, as the paper's trial motion). Family: every (rule set, perturbed robot) pair. Cycle screen: rule sets whose gait, walked open loop on the nominal physics robot, makes an arc that reaches the goal. Turns are unwrapped totals over the first trial; turn per cm is per cm walked.\n",
         );
         if self.family_stopped_at_fall {
             s.push_str(
-                "The family's trials ended at their first fall (`stop_at_fall`): its transfer counts are exact, its goals, steps, falls and drift are those up to the first fall.\n",
+                "The family's trials ended at their first fall (`stop_at_fall`): its transfer counts are exact, its goals, steps, falls and turns are those up to the first fall.\n",
             );
         }
         s.push_str(
-            "\n| arm | controller | stroke speed | boat motion | learned on | episodes | fine-tuning on physics |\n|---|---|---:|---|---|---:|---:|\n",
+            "\n| arm | controller | stroke speed | boat motion | learned on | episodes | fine-tuning on physics | grounding rounds × episodes |\n|---|---|---:|---|---|---:|---:|---:|\n",
         );
         for a in &self.arms {
             let r = a.row();
+            let form = match r.motion.as_str() {
+                "legs" => "legs (every foot on the ground)",
+                _ => "linear (eqs 16–22)",
+            };
             s.push_str(&format!(
-                "| {} | {} | {} | {} | {} | {} | {} |\n",
+                "| {} | {} | {} | {} | {} | {} | {} | {} |\n",
                 r.arm,
                 r.execution,
                 r.stroke_speed,
                 if r.table_keys > 0 {
-                    format!("measured table ({} keys)", r.table_keys)
+                    format!("measured table ({} keys), else {form}", r.table_keys)
                 } else {
-                    "linear (eqs 16–22)".into()
+                    form.into()
                 },
                 r.learn_on,
                 r.episodes,
-                r.fine_tune_episodes
+                r.fine_tune_episodes,
+                if r.grounding_rounds == 0 {
+                    "none".to_string()
+                } else {
+                    format!("{} × {}", r.grounding_rounds, r.grounding_episodes)
+                }
             ));
         }
         for a in &self.arms {
             s.push_str(&format!(
-                "\n## {}\n\n| seed | boat: goals in last {} | nominal: goal | steps | falls | drift | transfers | family robots transferred to |\n|---:|---:|:---:|---:|---:|---:|:---:|---:|\n",
+                "\n## {}\n\n| seed | boat: goals in last {} | nominal: goal | steps | falls | turned | turn per cm | transfers | family robots transferred to |\n|---:|---:|:---:|---:|---:|---:|---:|:---:|---:|\n",
                 a.name,
                 a.result.runs.first().map_or(0, |r| r.late_window)
             ));
@@ -447,13 +498,14 @@ impl Comparison {
                 let f = t.and_then(|t| t.report.trials.first());
                 let fam = a.result.family_transfers_of(run.seed);
                 s.push_str(&format!(
-                    "| {} | {} | {} | {} | {} | {} | {} | {} of {} |\n",
+                    "| {} | {} | {} | {} | {} | {} | {} | {} | {} of {} |\n",
                     run.seed,
                     run.late_goals,
                     f.map_or("-", |f| if f.reached_goal { "yes" } else { "no" }),
                     f.map_or("-".into(), |f| f.steps.to_string()),
                     f.map_or("-".into(), |f| f.falls.to_string()),
-                    f.map_or("-".into(), |f| format!("{:+.0}°", f.heading_drift_deg)),
+                    f.map_or("-".into(), |f| format!("{:+.0}°", f.total_turn_deg)),
+                    f.map_or("-".into(), |f| per_cm(f.turn_per_cm_deg)),
                     match t {
                         Some(t) if t.transferred() => "**yes**",
                         Some(_) => "no",

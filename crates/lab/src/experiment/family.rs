@@ -39,7 +39,9 @@ pub struct FamilyRow {
     pub reached_goal: bool,
     pub steps: usize,
     pub falls: usize,
-    pub heading_drift_deg: f64,
+    /// The first trial's unwrapped total turn and turn per cm walked (docs/transfer.md).
+    pub total_turn_deg: f64,
+    pub turn_per_cm_deg: Option<f64>,
 }
 
 /// `name=value` pairs of the overrides set, in `KNOWN` order, to 3 decimals (the exact
@@ -189,7 +191,8 @@ pub(crate) fn run_family(
                 reached_goal: first.is_some_and(|t| t.reached_goal),
                 steps: first.map_or(0, |t| t.steps),
                 falls: first.map_or(0, |t| t.falls),
-                heading_drift_deg: first.map_or(f64::NAN, |t| t.heading_drift_deg),
+                total_turn_deg: first.map_or(f64::NAN, |t| t.total_turn_deg),
+                turn_per_cm_deg: first.and_then(|t| t.turn_per_cm_deg),
             });
         }
     }

@@ -11,6 +11,7 @@ use crate::calibration::params_file::{self as boat_params, BoatParamsError};
 use crate::calibration::{CalibrationError, DesignSettings};
 use crate::family::Family;
 use crate::files::{self, FileError};
+use crate::grounding::Grounding;
 use crate::learning::{LearnOn, LearningParams};
 use crate::outputs::OutputError;
 use crate::vetting::{VetError, VetSettings};
@@ -43,6 +44,10 @@ pub struct ExperimentFile {
     /// Episodes that continue every learned rule set on the nominal physics robot before
     /// it is written and vetted (fine-tuning, K). Default 0.
     pub fine_tune_episodes: usize,
+    /// Grounding rounds after learning (`[grounding]`, docs/transfer.md "Grounding"):
+    /// the rule set's gait measured on physics, the boat corrected, learning continued.
+    /// Default: none (`rounds = 0`, the paper).
+    pub grounding: Grounding,
     /// Robot description, relative to the experiment file. Default: the embedded
     /// `models/oct1b.urdf`.
     pub urdf: Option<PathBuf>,
@@ -117,6 +122,9 @@ pub struct Arm {
     pub learn_on: Option<LearnOn>,
     #[serde(default)]
     pub fine_tune_episodes: Option<usize>,
+    /// The arm's grounding rounds (`[arm.grounding]`). Default: the experiment's.
+    #[serde(default)]
+    pub grounding: Option<Grounding>,
 }
 
 /// A sweep of one `--set` parameter: the learned rule sets are vetted once per value.
@@ -137,6 +145,7 @@ impl Default for ExperimentFile {
             episodes: 90,
             learn_on: LearnOn::Boat,
             fine_tune_episodes: 0,
+            grounding: Grounding::default(),
             urdf: None,
             trajectory_episodes: Vec::new(),
             classifier: ClassifierParams::default(),
@@ -278,6 +287,12 @@ impl ExperimentFile {
             )?;
             limits::check_total_steps("fine_tune_episodes", self.fine_tune_episodes, max_steps)?;
         }
+        self.grounding.validate("grounding")?;
+        limits::check_total_steps(
+            "grounding.episodes",
+            self.grounding.episodes_total(),
+            max_steps,
+        )?;
         if self.trajectory_episodes.len() > limits::MAX_EPISODES {
             return Err(format!(
                 "trajectory_episodes: more than {} entries (docs/limits.md)",
@@ -342,6 +357,14 @@ impl ExperimentFile {
             if let Some(n) = arm.fine_tune_episodes.filter(|&n| n > 0) {
                 limits::check_count(&format!("{at}.fine_tune_episodes"), n, limits::MAX_EPISODES)?;
                 limits::check_total_steps(&format!("{at}.fine_tune_episodes"), n, max_steps)?;
+            }
+            if let Some(g) = &arm.grounding {
+                g.validate(&format!("{at}.grounding"))?;
+                limits::check_total_steps(
+                    &format!("{at}.grounding.episodes"),
+                    g.episodes_total(),
+                    max_steps,
+                )?;
             }
             if arm.measured_table && !(arm.calibrate && self.calibration.table_moves > 0) {
                 return Err(format!(

@@ -16,8 +16,11 @@ use crate::experiment::transfer::{tick_read_back, vet_one, Transfer};
 use crate::files::{self};
 use std::time::Instant;
 
+use crate::grounding::file::{CorrectionsFile, CORRECTIONS_SCHEMA};
+use crate::grounding::{ground, Round};
 use crate::learning::{fine_tune, learn, learn_on, LearnOn, LearningRun};
 use crate::outputs::{self, OutputError};
+use crate::provenance::{sha256_hex, Hashed};
 use crate::ruleset::RuleSetFile;
 use crate::units;
 use crate::vetting::{self, PhysicsTarget};
@@ -39,10 +42,27 @@ pub fn learn_all(
     let runs: Vec<_> = exp
         .seeds
         .par_iter()
-        .map(|&seed| learn_seed(exp, robot, target, seed, on_episode))
+        .map(|&seed| learn_seed(exp, robot, target, seed, on_episode).map(|(run, _)| run))
         .collect();
     runs.into_iter().collect()
 }
+
+/// The robots the grounding rounds measure on besides the nominal one (with
+/// `grounding.family`): as many as the `[family]` has, drawn from its ranges with
+/// another seed, so that grounding never measures a robot the family vets.
+pub fn grounding_family(exp: &ExperimentFile) -> Vec<gaitlab_physics::Overrides> {
+    match (&exp.family, exp.grounding.family) {
+        (Some(f), true) => crate::family::Family {
+            seed: f.seed.wrapping_add(GROUNDING_FAMILY_SEED),
+            ..f.clone()
+        }
+        .members(&exp.set),
+        _ => Vec::new(),
+    }
+}
+
+/// Added to the family's seed for the robots grounding measures on.
+pub const GROUNDING_FAMILY_SEED: u64 = 1_000_003;
 
 /// One seed's learning run (boat or physics, then the fine-tuning).
 fn learn_seed(
@@ -51,7 +71,7 @@ fn learn_seed(
     target: &PhysicsTarget,
     seed: u64,
     on_episode: &(dyn Fn() + Sync),
-) -> Result<LearningRun, ExperimentError> {
+) -> Result<(LearningRun, Vec<Round>), ExperimentError> {
     let params = exp.learning_params();
     let physics = || -> Result<_, ExperimentError> {
         Ok(target.model()?.with_controller(params.controller.clone()))
@@ -61,10 +81,25 @@ fn learn_seed(
         LearnOn::Boat => learn(robot, &params, seed, exp.episodes, tick),
         LearnOn::Physics => learn_on(&mut physics()?, &params, seed, exp.episodes, tick)?,
     };
-    Ok(match exp.fine_tune_episodes {
+    let mut run = match exp.fine_tune_episodes {
         0 => run,
         k => fine_tune(run, &mut physics()?, k, tick)?,
-    })
+    };
+    if exp.grounding.rounds == 0 {
+        return Ok((run, Vec::new()));
+    }
+    let members = grounding_family(exp);
+    let family: Vec<PhysicsTarget> = members
+        .iter()
+        .map(|o| PhysicsTarget {
+            urdf_xml: target.urdf_xml,
+            urdf_label: target.urdf_label,
+            overrides: o,
+            physics: target.physics,
+        })
+        .collect();
+    let rounds = ground(&mut run, robot, target, &family, &exp.grounding, tick)?;
+    Ok((run, rounds))
 }
 
 /// Progress callbacks of [`run`]: after every episode of every learning run, and after
@@ -108,7 +143,11 @@ pub fn run_part(
         overrides: &exp.set,
         physics: &exp.physics,
     };
-    if exp.vet.enabled || exp.learn_on == LearnOn::Physics || exp.fine_tune_episodes > 0 {
+    if exp.vet.enabled
+        || exp.learn_on == LearnOn::Physics
+        || exp.fine_tune_episodes > 0
+        || exp.grounding.rounds > 0
+    {
         nominal.model()?;
     }
     let key = resume::experiment_hash(exp, &urdf_xml);
@@ -227,8 +266,14 @@ pub fn run_part(
             match exp.fine_tune_episodes {
                 0 => String::new(),
                 k => format!(", then {k} on the physics model"),
-            }
-        ),
+            },
+        ) + &match exp.grounding.rounds {
+            0 => String::new(),
+            r => format!(
+                ", then {r} grounding rounds of {} episodes on the corrected boat",
+                exp.grounding.episodes
+            ),
+        },
     };
     write_summary(exp, &result, &trajs, out)?;
     if let Some(sw) = &exp.sweep {
@@ -322,15 +367,34 @@ impl LearningUnit<'_> {
         let (exp, seed, dir, hash) = (self.exp, self.seed, self.dir(), self.hash());
         if units::is_complete(&dir, &hash) {
             if let Some(done) = resume::load_learned(&dir, exp.episodes) {
-                for _ in 0..exp.episodes + exp.fine_tune_episodes {
+                for _ in 0..exp.episodes + exp.fine_tune_episodes + exp.grounding.episodes_total() {
                     on_episode();
                 }
                 return Ok(done);
             }
         }
-        let run = learn_seed(exp, robot, target, seed, on_episode)?;
+        let (run, rounds) = learn_seed(exp, robot, target, seed, on_episode)?;
         let urdf_label = target.urdf_label;
         let (_, file) = outputs::write_run(&dir, &run, urdf_label, &exp.trajectory_episodes)?;
+        if !rounds.is_empty() {
+            CorrectionsFile {
+                schema: CORRECTIONS_SCHEMA.into(),
+                gaitlab_version: env!("CARGO_PKG_VERSION").into(),
+                seed,
+                urdf: Hashed {
+                    source: urdf_label.into(),
+                    sha256: sha256_hex(target.urdf_xml.as_bytes()),
+                },
+                controller: run.params.controller.clone(),
+                physics: target.model()?.params().clone(),
+                rounds,
+                corrections: run.params.boat.corrections.clone(),
+                legs: (run.params.boat.motion == gaitlab_boat::legs::MotionForm::Legs)
+                    .then_some(run.params.boat.legs),
+            }
+            .write(&dir.join("corrections.json"))
+            .map_err(OutputError::from)?;
+        }
         let text = file.to_json().map_err(|e| {
             OutputError::from(crate::ruleset::RuleSetError::Encode {
                 path: dir.join("rules.json"),

@@ -25,10 +25,17 @@ pub(crate) struct SummaryRow {
     physics_steps: Option<usize>,
     physics_falls: Option<usize>,
     physics_tipped: Option<usize>,
-    physics_heading_drift_deg: Option<f64>,
+    physics_total_turn_deg: Option<f64>,
+    physics_turn_per_cm_deg: Option<f64>,
     physics_distance_walked_m: Option<f64>,
     physics_contact_agreement: Option<f64>,
     transferred: Option<bool>,
+    /// The cycle screen (docs/transfer.md): the gait's length, its turn per cm on the
+    /// physics model and on the boat, and whether its arc on physics reaches the goal.
+    cycle_commands: Option<usize>,
+    cycle_physics_turn_per_cm_deg: Option<f64>,
+    cycle_boat_turn_per_cm_deg: Option<f64>,
+    cycle_reaches_goal: Option<bool>,
     /// Robots of the perturbed family this rule set transferred to, and their number.
     family_transferred: Option<usize>,
     family_robots: Option<usize>,
@@ -74,6 +81,11 @@ pub struct WallTime {
 
 fn opt(v: Option<usize>) -> String {
     v.map_or("-".into(), |v| v.to_string())
+}
+
+/// A turn per cm walked for a table: two decimals, `-` for a trial that did not walk.
+pub(crate) fn per_cm(v: Option<f64>) -> String {
+    v.map_or("-".into(), |v| format!("{v:+.2}°"))
 }
 
 impl ExperimentResult {
@@ -151,10 +163,17 @@ impl ExperimentResult {
                     physics_steps: first.map(|f| f.steps),
                     physics_falls: first.map(|f| f.falls),
                     physics_tipped: first.map(|f| f.tipped),
-                    physics_heading_drift_deg: first.map(|f| f.heading_drift_deg),
+                    physics_total_turn_deg: first.map(|f| f.total_turn_deg),
+                    physics_turn_per_cm_deg: first.and_then(|f| f.turn_per_cm_deg),
                     physics_distance_walked_m: first.map(|f| f.distance_walked_m),
                     physics_contact_agreement: first.map(|f| f.contacts.agreement),
                     transferred: t.map(|t| t.transferred()),
+                    cycle_commands: t.map(|t| t.report.cycle_screen.cycle.len()),
+                    cycle_physics_turn_per_cm_deg: t
+                        .and_then(|t| t.report.cycle_screen.physics.as_ref()?.turn_per_cm_deg),
+                    cycle_boat_turn_per_cm_deg: t
+                        .and_then(|t| t.report.cycle_screen.boat.as_ref()?.turn_per_cm_deg),
+                    cycle_reaches_goal: t.map(|t| t.report.cycle_screen.passes()),
                     family_transferred: (!self.family.is_empty())
                         .then(|| self.family_transfers_of(r.seed)),
                     family_robots: (!self.family.is_empty()).then_some(self.family.len()),
@@ -195,14 +214,14 @@ impl ExperimentResult {
         ));
         let fam = !self.family.is_empty();
         if vetted {
-            s.push_str(" physics: goal | steps | falls (tipped) | heading drift | transfers |");
+            s.push_str(" physics: goal | steps | falls (tipped) | turned | turn per cm | transfers | cycle screen: commands | turn per cm, physics / boat | arc reaches goal |");
         }
         if fam {
             s.push_str(" perturbed robots transferred to |");
         }
         s.push_str("\n|---:|---:|---:|---:|---:|---:|---:|");
         if vetted {
-            s.push_str(":---:|---:|---:|---:|:---:|");
+            s.push_str(":---:|---:|---:|---:|---:|:---:|---:|---:|:---:|");
         }
         if fam {
             s.push_str("---:|");
@@ -222,16 +241,28 @@ impl ExperimentResult {
             if let Some(t) = self.transfer_of(r.seed) {
                 match t.first() {
                     Some(f) => s.push_str(&format!(
-                        " {} | {} | {} ({}) | {:+.0}° | {} |",
+                        " {} | {} | {} ({}) | {:+.0}° | {} | {} |",
                         if f.reached_goal { "yes" } else { "no" },
                         f.steps,
                         f.falls,
                         f.tipped,
-                        f.heading_drift_deg,
+                        f.total_turn_deg,
+                        per_cm(f.turn_per_cm_deg),
                         if t.transferred() { "**yes**" } else { "no" }
                     )),
-                    None => s.push_str(" - | - | - | - | - |"),
+                    None => s.push_str(" - | - | - | - | - | - |"),
                 }
+                let c = &t.report.cycle_screen;
+                let tpc = |a: &Option<crate::vetting::Arc>| {
+                    per_cm(a.as_ref().and_then(|a| a.turn_per_cm_deg))
+                };
+                s.push_str(&format!(
+                    " {} | {} / {} | {} |",
+                    c.cycle.len(),
+                    tpc(&c.physics),
+                    tpc(&c.boat),
+                    if c.passes() { "yes" } else { "no" }
+                ));
             }
             if fam {
                 s.push_str(&format!(
@@ -243,6 +274,14 @@ impl ExperimentResult {
             s.push('\n');
         }
         s
+    }
+
+    /// Rule sets whose gait's arc on physics reaches the goal (the cycle screen).
+    pub fn cycle_screen_passes(&self) -> usize {
+        self.transfers
+            .iter()
+            .filter(|t| t.report.cycle_screen.passes())
+            .count()
     }
 
     /// How many runs learned and how many rule sets transfer.
@@ -267,6 +306,11 @@ impl ExperimentResult {
                 self.transfers.len(),
                 "reach the goal within the task's command cap with no fall, in every trial",
                 reached,
+                self.transfers.len()
+            ));
+            s.push_str(&format!(
+                "\nThe cycle screen: the gaits of **{} of {}** rule sets, walked open loop on physics, make an arc that reaches the goal.\n",
+                self.cycle_screen_passes(),
                 self.transfers.len()
             ));
         }

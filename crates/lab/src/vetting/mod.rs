@@ -5,7 +5,7 @@
 //! same parameters" (paper §5): each trial starts from the rule set as learned, runs the
 //! one episode loop on a [`PhysicsModel`] in the rule set's own arena, learning on (or
 //! frozen), and is scored on what the physics model saw: goal, falls, foot contacts,
-//! distance and heading drift. The report carries SHA-256 hashes of the exact rule set
+//! distance and the total turn (unwrapped) and turn per cm walked. The report carries SHA-256 hashes of the exact rule set
 //! bytes, the URDF text and the parameters, so that a deployment can refuse anything that
 //! changed after vetting.
 //!
@@ -15,6 +15,7 @@
 //! docs/replay.md). Dependencies run one way: write, run -> prediction
 //! -> report -> settings.
 
+pub mod cycle;
 pub mod prediction;
 pub mod report;
 pub mod run;
@@ -22,6 +23,7 @@ pub mod settings;
 pub mod trace;
 pub mod write;
 
+pub use cycle::{Arc, CycleScreen};
 pub use prediction::boat_prediction;
 pub use report::{
     BoatPrediction, ContactStats, TrialFrames, TrialReport, Verdict, VetParameters, VetReport,

@@ -3,10 +3,13 @@
 //! its measured table where it has one.
 
 use crate::vetting::report::{BoatPrediction, VetStep};
-use gaitlab_boat::table::MotionIndex;
-use gaitlab_boat::{predict, BoatParams};
+use gaitlab_boat::corrections::CorrectionIndex;
+use gaitlab_boat::model::{corrected_predict, stroke_counts};
+use gaitlab_boat::table::{move_key, MotionIndex};
+use gaitlab_boat::BoatParams;
 use gaitlab_core::body::Pose;
 use gaitlab_core::execution::Execution;
+use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::task::TaskParams;
 
 /// Squared and signed errors of the boat's predictions over one trial's stable moves.
@@ -20,13 +23,17 @@ struct PredictionSums {
     sum_t: f64,
     /// Moves whose key the measured table holds.
     covered: usize,
+    /// Moves the grounding corrections hold.
+    corrected: usize,
 }
 
 fn prediction_sums(
     steps: &[VetStep],
     task: &TaskParams,
     boat: &BoatParams,
+    robot: &RobotSpec,
     index: &MotionIndex,
+    corrections: &CorrectionIndex,
     execution: Execution,
 ) -> PredictionSums {
     let mut acc = PredictionSums::default();
@@ -39,12 +46,26 @@ fn prediction_sums(
             theta: s.record.theta,
         };
         if s.observation.stable {
-            let (m, lateral, entry) = predict(boat, index, execution, &prev_cmd, &s.record.command);
+            let correction = corrections.get(&boat.corrections, &prev_cmd, &s.record.command);
+            let (m, lateral, _) = corrected_predict(
+                boat,
+                robot,
+                index,
+                correction,
+                execution,
+                &prev_cmd,
+                &s.record.command,
+            );
+            let entry = index.get(
+                &boat.table,
+                move_key(stroke_counts(execution, &prev_cmd, &s.record.command)),
+            );
             let d = prev.displacement_to(&now);
             let (ev, et) = (m.dv_cm - d.forward_cm, m.dtheta_deg - d.rotation_deg);
             let el = lateral - d.lateral_cm;
             acc.n += 1;
             acc.covered += entry.is_some() as usize;
+            acc.corrected += correction.is_some() as usize;
             acc.sq_v += ev * ev;
             acc.sq_t += et * et;
             acc.sq_lat += el * el;
@@ -59,20 +80,23 @@ fn prediction_sums(
 }
 
 /// The boat's prediction error over all trials of a vetting, its moves executed under
-/// `execution`.
+/// `execution` (the legs boat on `robot`).
 pub fn boat_prediction(
     steps: &[VetStep],
     task: &TaskParams,
     boat: &BoatParams,
+    robot: &RobotSpec,
     source: &str,
     execution: Execution,
 ) -> BoatPrediction {
     let mut a = PredictionSums::default();
     let index = MotionIndex::new(&boat.table);
+    let corrections = CorrectionIndex::new(&boat.corrections);
     for trial in steps.chunk_by(|x, y| x.trial == y.trial) {
-        let t = prediction_sums(trial, task, boat, &index, execution);
+        let t = prediction_sums(trial, task, boat, robot, &index, &corrections, execution);
         a.n += t.n;
         a.covered += t.covered;
+        a.corrected += t.corrected;
         a.sq_v += t.sq_v;
         a.sq_t += t.sq_t;
         a.sq_lat += t.sq_lat;
@@ -92,6 +116,8 @@ pub fn boat_prediction(
         rms_lateral_cm: (a.sq_lat / n).sqrt(),
         table_keys: boat.table.len(),
         table_coverage: (!boat.table.is_empty()).then(|| a.covered as f64 / n),
+        corrections: boat.corrections.len(),
+        corrections_coverage: (!boat.corrections.is_empty()).then(|| a.corrected as f64 / n),
         mean_error_dv_cm: a.sum_v / n,
         mean_error_dtheta_deg: a.sum_t / n,
     }
@@ -146,7 +172,14 @@ mod tests {
         let truth = BoatParams::default();
         let steps = boat_steps(&truth, &task);
         assert!(!steps[1].observation.stable, "11113333 falls");
-        let p = boat_prediction(&steps, &task, &truth, "rule set", Execution::Simultaneous);
+        let p = boat_prediction(
+            &steps,
+            &task,
+            &truth,
+            &RobotSpec::oct1b(),
+            "rule set",
+            Execution::Simultaneous,
+        );
         assert_eq!(p.moves, 4, "the fall is not a move");
         assert!(
             p.rms_error_dv_cm < 1e-9 && p.rms_error_dtheta_deg < 1e-9,
@@ -160,7 +193,14 @@ mod tests {
             c_theta: 1.74,
             ..truth.clone()
         };
-        let w = boat_prediction(&steps, &task, &wrong, "x.toml", Execution::Simultaneous);
+        let w = boat_prediction(
+            &steps,
+            &task,
+            &wrong,
+            &RobotSpec::oct1b(),
+            "x.toml",
+            Execution::Simultaneous,
+        );
         let mut sq_v = 0.0;
         let mut sq_t = 0.0;
         let mut prev = task.start_command;
@@ -197,7 +237,14 @@ mod tests {
             ..BoatParams::default()
         };
         let steps = boat_steps(&truth, &task);
-        let p = boat_prediction(&steps, &task, &truth, "table", Execution::Simultaneous);
+        let p = boat_prediction(
+            &steps,
+            &task,
+            &truth,
+            &RobotSpec::oct1b(),
+            "table",
+            Execution::Simultaneous,
+        );
         assert!(p.rms_error_dv_cm < 1e-9 && p.rms_lateral_cm < 1e-9, "{p:?}");
         assert_eq!(p.table_keys, 1);
         // 22222222 from standing is the only move of the four with that key.
@@ -207,6 +254,7 @@ mod tests {
             &steps,
             &task,
             &BoatParams::default(),
+            &RobotSpec::oct1b(),
             "l",
             Execution::Simultaneous,
         );

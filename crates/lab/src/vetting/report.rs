@@ -1,4 +1,4 @@
-//! The vetting report (`vetting.json`, schema `gaitlab.vetting/1`) and the step log it is
+//! The vetting report (`vetting.json`, schema `gaitlab.vetting/2`) and the step log it is
 //! scored from.
 
 use std::path::Path;
@@ -6,6 +6,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::provenance::{sha256_hex, Hashed};
+use crate::vetting::cycle::CycleScreen;
 use crate::vetting::settings::SCHEMA;
 use gaitlab_core::action::N_LEGS;
 use gaitlab_core::body::Observation;
@@ -108,8 +109,14 @@ pub struct TrialReport {
     pub displacement_m: f64,
     /// Distance from the end pose to the light, m.
     pub final_distance_to_light_m: f64,
-    /// Final heading minus starting heading, degrees (positive: turned left).
-    pub heading_drift_deg: f64,
+    /// The heading's total change over the trial, unwrapped (the sum of each command's
+    /// turn, each within ±180°), degrees, positive: turned left. A trial that circles
+    /// twice reports about 720°, not its end heading wrapped to ±180°.
+    pub total_turn_deg: f64,
+    /// `total_turn_deg` per centimetre of path walked, degrees per cm; `None` when the
+    /// trial walked less than 1 mm. A steady arc reaches the paper's goal disc (0.3 m
+    /// around a light 1 m ahead) only below about 0.38° per cm.
+    pub turn_per_cm_deg: Option<f64>,
     /// Largest distance of the body centre from the start–light line, m.
     pub max_lateral_deviation_m: f64,
     /// Simulated time of the trial, s.
@@ -134,6 +141,9 @@ pub struct VetReport {
     /// (the reality gap along the trials). Not part of the verdict.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub boat_prediction: Option<BoatPrediction>,
+    /// The rule set's gait walked open loop on the physics model and on the boat
+    /// (docs/transfer.md, "The cycle screen"). Not part of the verdict.
+    pub cycle_screen: CycleScreen,
 }
 
 /// The boat model's per-move prediction error over every stable move of the trials:
@@ -160,6 +170,11 @@ pub struct BoatPrediction {
     pub table_keys: usize,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub table_coverage: Option<f64>,
+    /// Grounding corrections of the boat (0: none), and the share of the moves they hold.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub corrections: usize,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub corrections_coverage: Option<f64>,
     /// Mean predicted minus measured Δv and Δθ: a boat that overestimates is positive.
     pub mean_error_dv_cm: f64,
     pub mean_error_dtheta_deg: f64,
@@ -235,12 +250,12 @@ impl VetReport {
             v.trials_passed,
             v.trials,
             t.map_or(String::new(), |t| format!(
-                "; trial 1: {} in {} commands, {} falls ({} tipped), drift {:+.1}°, walked {:.2} m",
+                "; trial 1: {} in {} commands, {} falls ({} tipped), turned {:+.1}° in all, walked {:.2} m",
                 if t.reached_goal { "goal" } else { "no goal" },
                 t.steps,
                 t.falls,
                 t.tipped,
-                t.heading_drift_deg,
+                t.total_turn_deg,
                 t.distance_walked_m
             ))
         )

@@ -5,6 +5,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::provenance::{sha256_hex, Hashed};
 use crate::ruleset::RuleSetFile;
+use crate::vetting::cycle;
 use crate::vetting::prediction::boat_prediction;
 use crate::vetting::report::{
     ContactStats, TrialFrames, TrialReport, Verdict, VetParameters, VetReport, VetStep, Vetting,
@@ -108,6 +109,7 @@ pub fn vet_with_boat(
         steps.extend(log);
         traces.extend(frames);
     }
+    let cycle_screen = cycle::screen(rules, target, seed)?;
     let passed = reports.iter().filter(|t| t.passed).count();
     let reason = reports
         .iter()
@@ -161,9 +163,11 @@ pub fn vet_with_boat(
             &steps,
             &task,
             boat.0,
+            &target.robot_and_model()?.0,
             boat.1,
             rules.params.controller.execution,
         )),
+        cycle_screen,
     };
     Ok(Vetting {
         report,
@@ -239,6 +243,24 @@ fn run_trial(
     Ok((report, steps, frames))
 }
 
+/// The unwrapped change of a sequence of headings (rad, each reported within ±π): the
+/// sum of the successive differences, each wrapped to (−π, π]. No command turns the
+/// robot half a revolution, so this is the turn it made.
+pub(crate) fn total_turn(headings: &[f64]) -> f64 {
+    headings.windows(2).map(|w| wrap_angle(w[1] - w[0])).sum()
+}
+
+/// An angle wrapped to (−π, π].
+pub(crate) fn wrap_angle(a: f64) -> f64 {
+    let tau = std::f64::consts::TAU;
+    let w = a - tau * (a / tau).round();
+    if w <= -std::f64::consts::PI {
+        w + tau
+    } else {
+        w
+    }
+}
+
 /// Score one trial from its step log.
 fn trial_report(
     trial: usize,
@@ -273,9 +295,11 @@ fn trial_report(
             }
         })
         .fold(0.0, f64::max);
-    let drift = (end.theta - start.theta).to_degrees();
-    // Wrap to (−180°, 180°].
-    let heading_drift_deg = drift - 360.0 * ((drift + 180.0) / 360.0).ceil() + 360.0;
+    let mut headings = vec![start.theta];
+    headings.extend(steps.iter().map(|s| s.record.theta));
+    let total_turn_deg = total_turn(&headings).to_degrees();
+    let turn_per_cm_deg =
+        (distance_walked_m >= 1e-3).then(|| total_turn_deg / (distance_walked_m * 100.0));
 
     let stable: Vec<&VetStep> = steps.iter().filter(|s| s.observation.stable).collect();
     let mut per_leg = [0.0; N_LEGS];
@@ -332,9 +356,34 @@ fn trial_report(
         distance_walked_m,
         displacement_m: (end.x - start.x).hypot(end.y - start.y),
         final_distance_to_light_m: task.distance_to_light(&end),
-        heading_drift_deg,
+        total_turn_deg,
+        turn_per_cm_deg,
         max_lateral_deviation_m,
         simulated_time_s,
         rules_at_end: rec.rules,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    #[test]
+    fn the_total_turn_unwraps_a_circle_that_the_end_heading_hides() {
+        // Two full turns left in 10° steps, each heading reported within ±180°.
+        let headings: Vec<f64> = (0..=72)
+            .map(|i| wrap_angle((10.0 * i as f64).to_radians()))
+            .collect();
+        assert!(headings.iter().all(|h| h.abs() <= PI));
+        assert!((total_turn(&headings).to_degrees() - 720.0).abs() < 1e-9);
+        // A right turn through the ±180° seam: +170° to −170° is +20°, not −340°.
+        let seam = [170f64.to_radians(), (-170f64).to_radians()];
+        assert!((total_turn(&seam).to_degrees() - 20.0).abs() < 1e-9);
+        let back = [(-170f64).to_radians(), 170f64.to_radians()];
+        assert!((total_turn(&back).to_degrees() + 20.0).abs() < 1e-9);
+        assert_eq!(wrap_angle(PI), PI);
+        assert_eq!(wrap_angle(-PI), PI);
+        assert!((wrap_angle(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-12);
     }
 }

@@ -7,7 +7,7 @@ use gaitlab_physics::Overrides;
 use gaitlab_physics::{PhysicsError, PhysicsModel, PhysicsParams};
 
 /// Schema tag of the vetting report.
-pub const SCHEMA: &str = "gaitlab.vetting/1";
+pub const SCHEMA: &str = "gaitlab.vetting/2";
 
 /// The verdict rule, as stated in every report.
 pub const VERDICT_RULE: &str = "a trial passes when the robot reaches the goal within the \
@@ -36,7 +36,7 @@ pub struct VetSettings {
     /// random choices.
     pub seed: Option<u64>,
     /// End a trial at its first fall: the verdict is the same (a trial with a fall
-    /// fails), but its steps, falls and drift are those up to the fall. Default false.
+    /// fails), but its steps, falls and turns are those up to the fall. Default false.
     /// For studies that need only the verdict (a perturbed family); docs/transfer.md.
     pub stop_at_fall: bool,
     /// Record frames within the moves and write `trace-<trial>.json` and `replay.html`
