@@ -6,7 +6,7 @@ use std::path::Path;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
-use gaitlab_lab::experiment::{learn_all, ExperimentFile};
+use gaitlab_experiment::{learn_all, ExperimentFile};
 
 fn paper_protocol(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/paper.toml");

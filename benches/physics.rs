@@ -39,7 +39,7 @@ use gaitlab_core::action::Command;
 use gaitlab_core::body::{Body, Pose};
 use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
 use gaitlab_core::robot::RobotSpec;
-use gaitlab_lab::experiment::{learn_all, ExperimentFile};
+use gaitlab_experiment::{learn_all, ExperimentFile};
 use gaitlab_lab::learning::LearningRun;
 use gaitlab_lab::ruleset::RuleSetFile;
 use gaitlab_lab::vetting::{vet, PhysicsTarget, VetSettings, Vetting};

@@ -12,9 +12,9 @@ use criterion::{criterion_group, criterion_main, Criterion};
 
 use gaitlab_boat::BoatParams;
 use gaitlab_core::urdf;
+use gaitlab_experiment::comparison;
+use gaitlab_experiment::{learn_all, ExperimentFile};
 use gaitlab_lab::calibration;
-use gaitlab_lab::experiment::comparison;
-use gaitlab_lab::experiment::{learn_all, ExperimentFile};
 use gaitlab_lab::vetting::PhysicsTarget;
 
 fn reality_gap(c: &mut Criterion) {

@@ -8,8 +8,8 @@ use common::*;
 use std::path::Path;
 use std::process::Output;
 
+use gaitlab_experiment::ExperimentFile;
 use gaitlab_lab::calibration::params_file::BoatParamsFile;
-use gaitlab_lab::experiment::ExperimentFile;
 
 fn calibrate(out: &Path) -> Output {
     gaitlab(&[

@@ -8,7 +8,7 @@ use clap::Args;
 
 use super::common::{mark_out, prepare_out, QuietArgs};
 use super::progress::{progress, Ticker};
-use gaitlab_lab::convergence::{self, StudyFile, StudyProgress};
+use gaitlab_experiment::convergence::{self, StudyFile, StudyProgress};
 
 /// Measure candidate physics settings against a finer reference: do the results hold?
 ///

@@ -7,7 +7,7 @@ use anyhow::Result;
 use clap::Args;
 
 use super::common::{stop_flag, HardwareArgs, QuietArgs};
-use gaitlab_lab::deploy::{self, DeployIo, DeployRequest};
+use gaitlab_deploy::{self as deploy, DeployIo, DeployRequest};
 
 /// Run a vetted rule set on the servos, once its vetting is checked and reproduced.
 ///

@@ -12,10 +12,10 @@ use clap::Args;
 use super::common::{set_help, QuietArgs};
 use super::progress::{progress, style, Ticker};
 use super::signals;
+use gaitlab_experiment::resume::Entry;
+use gaitlab_experiment::{self as experiment, ExperimentFile};
+use gaitlab_experiment::{comparison, resume, Part, Shard};
 use gaitlab_lab::calibration::params_file as boat_params;
-use gaitlab_lab::experiment::resume::Entry;
-use gaitlab_lab::experiment::{self, ExperimentFile};
-use gaitlab_lab::experiment::{comparison, resume, Part, Shard};
 use gaitlab_physics::overrides::Overrides;
 
 /// Run an experiment file: learning per seed, vetting on physics, sweep, family, arms.

@@ -8,8 +8,8 @@ use clap::Args;
 use super::common::{ControllerArgs, QuietArgs};
 use super::progress::progress;
 use super::signals;
+use gaitlab_experiment::ExperimentFile;
 use gaitlab_lab::calibration::params_file as boat_params;
-use gaitlab_lab::experiment::ExperimentFile;
 use gaitlab_lab::learning::learn;
 use gaitlab_lab::{outputs, units};
 

@@ -2,7 +2,7 @@
 //! its shards (and a second one for sweep and family units), and a merge job after them
 //! (docs/cluster.md). Writes the scripts into `--out`'s `slurm/`, and with `--submit`
 //! submits them; the scripts themselves are built by the lab
-//! (`gaitlab_lab::experiment::slurm`).
+//! (`gaitlab_experiment::slurm`).
 
 use std::path::{Path, PathBuf};
 
@@ -10,9 +10,9 @@ use anyhow::{Context, Result};
 use clap::Args;
 
 use super::experiment::{ExperimentArgs, Seeds};
-use gaitlab_lab::experiment::resume::{self, Entry};
-use gaitlab_lab::experiment::slurm::{self, Scripts, ShardUnits, SlurmJob, DEFAULT_CPUS_PER_TASK};
-use gaitlab_lab::experiment::ExperimentFile;
+use gaitlab_experiment::resume::{self, Entry};
+use gaitlab_experiment::slurm::{self, Scripts, ShardUnits, SlurmJob, DEFAULT_CPUS_PER_TASK};
+use gaitlab_experiment::ExperimentFile;
 
 /// The flags of `experiment --slurm`.
 #[derive(Args, Debug)]

@@ -14,7 +14,6 @@ use gaitlab_boat::{BoatModel, BoatParams};
 use gaitlab_core::body::Body;
 use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
 use gaitlab_core::robot::RobotSpec;
-use gaitlab_lab::inputs;
 use gaitlab_physics::{PhysicsModel, PhysicsParams};
 use gaitlab_servo::virtual_robot::{self, Faults, Pty, ServeStats};
 use gaitlab_servo::virtual_servos::VirtualServos;
@@ -62,7 +61,7 @@ pub struct VirtualRobotArgs {
 
 pub fn run(a: VirtualRobotArgs) -> Result<()> {
     let robot = RobotSpec::oct1b();
-    let (map, _) = inputs::load_hardware(a.hardware.hardware.as_deref(), &robot)?;
+    let (map, _) = gaitlab_deploy::hardware::load_hardware(a.hardware.hardware.as_deref(), &robot)?;
     let mut faults = Faults {
         drop: a.drop,
         corrupt: a.corrupt,

@@ -1,5 +1,5 @@
 //! The user's input files that are not the lab's own documents: a TOML file of physics
-//! parameters, a hardware map (or the embedded one), a rule set read as exact bytes (for
+//! parameters, a rule set read as exact bytes (for
 //! hashing) and the URDF a rule set names. Every error names the file, and the field
 //! when there is one.
 
@@ -10,7 +10,6 @@ use crate::ruleset::{RuleSetError, RuleSetFile};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::urdf::UrdfError;
 use gaitlab_physics::PhysicsParams;
-use gaitlab_servo::hardware::{self, HardwareError, HardwareMap};
 
 /// Why an input file could not be used.
 #[derive(Debug, thiserror::Error)]
@@ -57,25 +56,6 @@ pub fn load_physics(path: Option<&Path>) -> Result<PhysicsParams, InputError> {
         message,
     })?;
     Ok(params)
-}
-
-/// The hardware map at `path`, or the shipped `models/oct1b.hardware.toml` (embedded),
-/// checked against `robot`; with the label that names it.
-pub fn load_hardware(
-    path: Option<&Path>,
-    robot: &RobotSpec,
-) -> Result<(HardwareMap, String), HardwareError> {
-    Ok(match path {
-        Some(p) => (HardwareMap::load(p, robot)?, p.display().to_string()),
-        None => (
-            HardwareMap::from_toml(
-                hardware::OCT1B_HARDWARE,
-                Path::new(hardware::EMBEDDED_HARDWARE_LABEL),
-                robot,
-            )?,
-            hardware::EMBEDDED_HARDWARE_LABEL.to_string(),
-        ),
-    })
 }
 
 /// A rule set file: its exact bytes (vetting and deployment hash them) and its contents.
@@ -171,12 +151,5 @@ mod tests {
             "{e}"
         );
         assert_eq!(e.matches("os error 2").count(), 1, "{e}");
-    }
-
-    #[test]
-    fn the_embedded_hardware_map_loads() {
-        let (map, label) = load_hardware(None, &RobotSpec::oct1b()).unwrap();
-        assert_eq!(label, hardware::EMBEDDED_HARDWARE_LABEL);
-        assert!(!map.port.is_empty());
     }
 }

@@ -1,13 +1,12 @@
-//! The lab: what a researcher runs. Rule-set files, learning, trials, vetting on
-//! physics, calibration of the boat, the perturbed family, cross-checks (and the MJCF
-//! export for a second engine), experiment files, sweeps and comparisons, deploy,
-//! hand-written walks, provenance (hashes) and the one place that writes files.
+//! The lab: the studies a researcher runs on one rule set or one robot. Rule-set files,
+//! learning, trials, vetting on physics, grounding rounds, calibration of the boat, the
+//! perturbed family, cross-checks (and the MJCF export for a second engine), hand-written
+//! walks, provenance (hashes), units of work, and the one place that writes files.
+//! Experiments (many seeds, arms, sweeps) are `gaitlab-experiment`; the hardware is
+//! `gaitlab-deploy`.
 
 pub mod calibration;
-pub mod convergence;
 pub mod crosscheck;
-pub mod deploy;
-pub mod experiment;
 pub mod family;
 pub mod files;
 pub mod gait_file;
@@ -25,7 +24,6 @@ pub mod walk;
 
 // The entry points a command calls; the modules stay public for the rest.
 pub use calibration::{BoatParamsFile, Calibration};
-pub use experiment::{ExperimentFile, ExperimentResult};
 pub use learning::{learn, LearningRun};
 pub use ruleset::RuleSetFile;
 pub use vetting::{vet, vet_with_boat, PhysicsTarget, VetReport, VetSettings, Vetting};

@@ -5,28 +5,28 @@
 
 use std::path::Path;
 
-use crate::experiment::family::family_dir;
-use crate::experiment::family::run_family;
-use crate::experiment::file::{ExperimentError, ExperimentFile};
-use crate::experiment::part::{Part, Todo};
-use crate::experiment::resume::{self, LearnedUnit};
-use crate::experiment::summary::{ExperimentResult, WallTime};
-use crate::experiment::sweep::{run_sweep, sweep_label, write_sweep};
-use crate::experiment::transfer::{tick_read_back, vet_one, Transfer};
-use crate::files::{self};
+use crate::family::family_dir;
+use crate::family::run_family;
+use crate::file::{ExperimentError, ExperimentFile};
+use crate::part::{Part, Todo};
+use crate::resume::{self, LearnedUnit};
+use crate::summary::{ExperimentResult, WallTime};
+use crate::sweep::{run_sweep, sweep_label, write_sweep};
+use crate::transfer::{tick_read_back, vet_one, Transfer};
+use gaitlab_lab::files::{self};
 use std::time::Instant;
 
-use crate::grounding::file::{CorrectionsFile, CORRECTIONS_SCHEMA};
-use crate::grounding::{ground, Round};
-use crate::learning::{fine_tune, learn, learn_on, LearnOn, LearningRun};
-use crate::outputs::{self, OutputError};
-use crate::provenance::{sha256_hex, Hashed};
-use crate::ruleset::RuleSetFile;
-use crate::units;
-use crate::vetting::{self, PhysicsTarget};
 use gaitlab_core::history::falls;
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::urdf::{self};
+use gaitlab_lab::grounding::file::{CorrectionsFile, CORRECTIONS_SCHEMA};
+use gaitlab_lab::grounding::{ground, Round};
+use gaitlab_lab::learning::{fine_tune, learn, learn_on, LearnOn, LearningRun};
+use gaitlab_lab::outputs::{self, OutputError};
+use gaitlab_lab::provenance::{sha256_hex, Hashed};
+use gaitlab_lab::ruleset::RuleSetFile;
+use gaitlab_lab::units;
+use gaitlab_lab::vetting::{self, PhysicsTarget};
 use gaitlab_plot::{self as plot, Trajectory};
 use rayon::prelude::*;
 
@@ -52,7 +52,7 @@ pub fn learn_all(
 /// another seed, so that grounding never measures a robot the family vets.
 pub fn grounding_family(exp: &ExperimentFile) -> Vec<gaitlab_physics::Overrides> {
     match (&exp.family, exp.grounding.family) {
-        (Some(f), true) => crate::family::Family {
+        (Some(f), true) => gaitlab_lab::family::Family {
             seed: f.seed.wrapping_add(GROUNDING_FAMILY_SEED),
             ..f.clone()
         }
@@ -320,7 +320,7 @@ impl Units<'_> {
 fn vetting_hash(key: &str, what: &str, rules: &[&(RuleSetFile, String)]) -> String {
     let shas: Vec<String> = rules
         .iter()
-        .map(|(_, text)| crate::provenance::sha256_hex(text.as_bytes()))
+        .map(|(_, text)| gaitlab_lab::provenance::sha256_hex(text.as_bytes()))
         .collect();
     let mut parts: Vec<&[u8]> = vec![what.as_bytes(), key.as_bytes()];
     parts.extend(shas.iter().map(|s| s.as_bytes()));
@@ -396,7 +396,7 @@ impl LearningUnit<'_> {
             .map_err(OutputError::from)?;
         }
         let text = file.to_json().map_err(|e| {
-            OutputError::from(crate::ruleset::RuleSetError::Encode {
+            OutputError::from(gaitlab_lab::ruleset::RuleSetError::Encode {
                 path: dir.join("rules.json"),
                 message: e.to_string(),
             })

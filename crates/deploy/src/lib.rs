@@ -14,6 +14,7 @@
 //! off and reads it back from every servo; then it writes leg_angles.svg and deploy.json.
 
 pub mod gate;
+pub mod hardware;
 pub mod log;
 
 use std::path::{Path, PathBuf};
@@ -23,17 +24,17 @@ use std::sync::{Arc, Mutex};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::files::{self, FileError, PlotWriteError};
-use crate::inputs::{self, InputError};
-use crate::outputs::OutputError;
-use crate::provenance::sha256_hex;
-use crate::ruleset::RuleSetFile;
-use crate::vetting::VetReport;
 use gaitlab_boat::{BoatModel, BoatParams};
 use gaitlab_core::body::{Body, Observation, Pose};
 use gaitlab_core::interruptible::Interruptible;
 use gaitlab_core::task::TaskParams;
 use gaitlab_core::urdf::{self, UrdfError};
+use gaitlab_lab::files::{self, FileError, PlotWriteError};
+use gaitlab_lab::inputs::{self, InputError};
+use gaitlab_lab::outputs::OutputError;
+use gaitlab_lab::provenance::sha256_hex;
+use gaitlab_lab::ruleset::RuleSetFile;
+use gaitlab_lab::vetting::VetReport;
 use gaitlab_lcs::classifier::ClassifierSystem;
 use gaitlab_lcs::episode::{run_episode, Mode};
 use gaitlab_servo::hardware::{HardwareError, HardwareMap};
@@ -210,7 +211,7 @@ pub fn deploy(request: &DeployRequest, io: DeployIo) -> Result<DeployOutcome, De
         source,
     };
     serial_robot::check_controller(&controller).map_err(refused)?;
-    let (map, _) = inputs::load_hardware(r.hardware, &robot)?;
+    let (map, _) = hardware::load_hardware(r.hardware, &robot)?;
     let dir = r.out.map_or_else(
         || r.rules.parent().unwrap_or(Path::new(".")).join("deploy"),
         Path::to_path_buf,

@@ -10,8 +10,8 @@ use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use crate::experiment::file::ExperimentFile;
-use crate::files::{self, FileError};
+use crate::file::ExperimentFile;
+use gaitlab_lab::files::{self, FileError};
 
 /// Most tasks of one array: Slurm's default `MaxArraySize` is 1001, clusters raise it;
 /// beyond this many a study is better split into several experiments (docs/cluster.md).

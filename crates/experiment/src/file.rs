@@ -7,20 +7,20 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::calibration::params_file::{self as boat_params, BoatParamsError};
-use crate::calibration::{CalibrationError, DesignSettings};
-use crate::family::Family;
-use crate::files::{self, FileError};
-use crate::grounding::Grounding;
-use crate::learning::{LearnOn, LearningParams};
-use crate::outputs::OutputError;
-use crate::vetting::{VetError, VetSettings};
 use gaitlab_boat::BoatParams;
 use gaitlab_core::execution::Controller;
 use gaitlab_core::limits;
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::task::TaskParams;
 use gaitlab_core::urdf::UrdfError;
+use gaitlab_lab::calibration::params_file::{self as boat_params, BoatParamsError};
+use gaitlab_lab::calibration::{CalibrationError, DesignSettings};
+use gaitlab_lab::family::Family;
+use gaitlab_lab::files::{self, FileError};
+use gaitlab_lab::grounding::Grounding;
+use gaitlab_lab::learning::{LearnOn, LearningParams};
+use gaitlab_lab::outputs::OutputError;
+use gaitlab_lab::vetting::{VetError, VetSettings};
 use gaitlab_lcs::classifier::ClassifierParams;
 use gaitlab_physics::overrides::{self, OverrideError, Overrides};
 use gaitlab_physics::{PhysicsError, PhysicsParams};

@@ -1,4 +1,4 @@
-//! The readers of the lab's own documents, the rule set (`rules.json`) and the
+//! The readers of the documents a run starts from, the rule set (`rules.json`) and the
 //! experiment file, on arbitrary and mutated input (issue 13): they never panic, and
 //! either give a value that is valid (it validates again and round-trips) or an error
 //! whose message starts with the file's path. Case counts are small so that the test
@@ -8,7 +8,7 @@ use std::path::Path;
 
 use gaitlab_core::oct1b::EMBEDDED_URDF_LABEL;
 use gaitlab_core::robot::RobotSpec;
-use gaitlab_lab::experiment::ExperimentFile;
+use gaitlab_experiment::ExperimentFile;
 use gaitlab_lab::learning::{learn, LearningParams};
 use gaitlab_lab::ruleset::RuleSetFile;
 use proptest::prelude::*;

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::files;
+use gaitlab_lab::files;
 use gaitlab_physics::{JointModel, PhysicsParams};
 
 /// The numerical settings a study varies; every other physics parameter keeps its

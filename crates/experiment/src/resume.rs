@@ -10,13 +10,13 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::experiment::file::{ExperimentError, ExperimentFile};
-use crate::experiment::transfer::Transfer;
-use crate::files::{self, FileError};
-use crate::ruleset::RuleSetFile;
-use crate::units;
-use crate::vetting::VetReport;
+use crate::file::{ExperimentError, ExperimentFile};
+use crate::transfer::Transfer;
 use gaitlab_core::history::{falls, path, StepRecord};
+use gaitlab_lab::files::{self, FileError};
+use gaitlab_lab::ruleset::RuleSetFile;
+use gaitlab_lab::units;
+use gaitlab_lab::vetting::VetReport;
 use gaitlab_plot::Trajectory;
 
 /// The run record's file name, in the experiment's output directory.

@@ -1,8 +1,8 @@
 //! One rule set's transfer (its vetting) and the statistics the tables take over trials.
 
-use crate::experiment::file::ExperimentFile;
-use crate::ruleset::RuleSetFile;
-use crate::vetting::{self, PhysicsTarget, TrialReport, VetError, VetReport, Vetting};
+use crate::file::ExperimentFile;
+use gaitlab_lab::ruleset::RuleSetFile;
+use gaitlab_lab::vetting::{self, PhysicsTarget, TrialReport, VetError, VetReport, Vetting};
 use rayon::prelude::*;
 
 /// One rule set's transfer: its vetting on the physics model.

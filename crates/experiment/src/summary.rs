@@ -2,11 +2,11 @@
 
 use serde::Serialize;
 
-use crate::experiment::family::{overrides_label, FamilyVet};
-use crate::experiment::sweep::SweepRow;
-use crate::experiment::transfer::Transfer;
-use crate::learning::RunSummary;
-use crate::vetting::TrialReport;
+use crate::family::{overrides_label, FamilyVet};
+use crate::sweep::SweepRow;
+use crate::transfer::Transfer;
+use gaitlab_lab::learning::RunSummary;
+use gaitlab_lab::vetting::TrialReport;
 
 /// A row of `summary.csv`: the boat columns, then the physics ones (empty when the
 /// experiment does not vet).
@@ -253,7 +253,7 @@ impl ExperimentResult {
                     None => s.push_str(" - | - | - | - | - | - |"),
                 }
                 let c = &t.report.cycle_screen;
-                let tpc = |a: &Option<crate::vetting::Arc>| {
+                let tpc = |a: &Option<gaitlab_lab::vetting::Arc>| {
                     per_cm(a.as_ref().and_then(|a| a.turn_per_cm_deg))
                 };
                 s.push_str(&format!(

@@ -7,10 +7,10 @@
 use serde::Serialize;
 use serde_json::Value;
 
-use crate::provenance::sha256_hex;
-use crate::ruleset::RuleSetFile;
-use crate::vetting::{self, PhysicsTarget, VetReport, VetSettings};
 use gaitlab_core::execution::Controller;
+use gaitlab_lab::provenance::sha256_hex;
+use gaitlab_lab::ruleset::RuleSetFile;
+use gaitlab_lab::vetting::{self, PhysicsTarget, VetReport, VetSettings};
 use gaitlab_lcs::episode::Mode;
 use gaitlab_physics::{Overrides, PhysicsParams};
 

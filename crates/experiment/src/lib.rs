@@ -7,6 +7,9 @@
 //! tables the whole protocol runs once per arm (each its own boat model: the paper's,
 //! calibrated on physics, calibrated with noise, ...) and a comparison table sums them up.
 //!
+//! The convergence study of the physics settings (`convergence/`) is here too: it runs
+//! the paper protocol's learning for its rule sets.
+//!
 //! Files: `file` (the TOML), `protocol` (the run), `transfer`, `sweep`, `family`,
 //! `summary` (the tables), `comparison` (`[[arm]]`s), `resume` (the output directory's
 //! run record, and reading complete units back), `part` (which units a shard or a
@@ -15,6 +18,7 @@
 //! comparison -> protocol -> summary -> sweep, family -> transfer, resume -> file.
 
 pub mod comparison;
+pub mod convergence;
 pub mod family;
 pub mod file;
 pub mod part;

@@ -8,20 +8,19 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use crate::calibration::{self, Calibration};
-use crate::experiment::part::Part;
-use crate::experiment::summary::per_cm;
-use crate::experiment::{
-    self, mean_falls, median_steps_to_goal, ExperimentError, ExperimentFile, ExperimentResult,
-    Progress,
+use crate::part::Part;
+use crate::summary::per_cm;
+use crate::{
+    mean_falls, median_steps_to_goal, ExperimentError, ExperimentFile, ExperimentResult, Progress,
 };
-use crate::files;
-use crate::learning::LearnOn;
-use crate::outputs::{self, OutputError};
-use crate::vetting::{PhysicsTarget, TrialReport};
 use gaitlab_boat::BoatParams;
 use gaitlab_core::execution::{Controller, Execution};
 use gaitlab_core::stats::median;
+use gaitlab_lab::calibration::{self, Calibration};
+use gaitlab_lab::files;
+use gaitlab_lab::learning::LearnOn;
+use gaitlab_lab::outputs::{self, OutputError};
+use gaitlab_lab::vetting::{PhysicsTarget, TrialReport};
 use gaitlab_plot::{self as plot, ArmBar};
 
 /// What one arm cost in wall-clock time (`timing.csv`).
@@ -186,11 +185,7 @@ impl ArmResult {
 
 /// The boat of one arm: its own (or the experiment's), with the calibration applied if it
 /// asks for it.
-pub fn arm_boat(
-    exp: &ExperimentFile,
-    arm: &experiment::Arm,
-    cal: Option<&Calibration>,
-) -> BoatParams {
+pub fn arm_boat(exp: &ExperimentFile, arm: &crate::Arm, cal: Option<&Calibration>) -> BoatParams {
     let mut b = arm.boat.clone().unwrap_or_else(|| exp.boat.clone());
     if let (true, Some(c)) = (arm.calibrate, cal) {
         b.p = c.params.p;
@@ -226,7 +221,7 @@ pub fn calibration_dir(controller: &Controller) -> String {
 
 /// The controller an arm learns, is calibrated and vetted under: its own, else the
 /// experiment's.
-fn arm_controller(exp: &ExperimentFile, arm: &experiment::Arm) -> Controller {
+fn arm_controller(exp: &ExperimentFile, arm: &crate::Arm) -> Controller {
     arm.controller
         .clone()
         .unwrap_or_else(|| exp.controller.clone())
@@ -234,11 +229,7 @@ fn arm_controller(exp: &ExperimentFile, arm: &experiment::Arm) -> Controller {
 
 /// The experiment one arm runs: the file with the arm's boat, controller, episodes,
 /// learning body and fine-tuning.
-pub fn arm_experiment(
-    exp: &ExperimentFile,
-    arm: &experiment::Arm,
-    boat: BoatParams,
-) -> ExperimentFile {
+pub fn arm_experiment(exp: &ExperimentFile, arm: &crate::Arm, boat: BoatParams) -> ExperimentFile {
     ExperimentFile {
         name: format!("{} / {}", exp.name, arm.name),
         boat,
@@ -320,7 +311,7 @@ pub fn run_part(
         let ticks = arm_exp.seeds.len()
             * (arm_exp.episodes + arm_exp.fine_tune_episodes + arm_exp.grounding.episodes_total());
         (progress.on_arm)(&arm.name, ticks as u64);
-        let result = experiment::run_part(&arm_exp, &out.join(&arm.name), progress, part)?;
+        let result = crate::run_part(&arm_exp, &out.join(&arm.name), progress, part)?;
         let all_seeds = if arm_exp.vet.enabled {
             arm_exp.sweep.as_ref().map_or(0, |s| s.values.len())
                 + arm_exp.family.as_ref().map_or(0, |f| f.robots)

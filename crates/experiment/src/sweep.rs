@@ -4,17 +4,17 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use crate::experiment::file::{ExperimentError, ExperimentFile, Sweep};
-use crate::experiment::part::Todo;
-use crate::experiment::protocol::Units;
-use crate::experiment::resume;
-use crate::experiment::transfer::{
+use crate::file::{ExperimentError, ExperimentFile, Sweep};
+use crate::part::Todo;
+use crate::protocol::Units;
+use crate::resume;
+use crate::transfer::{
     mean_falls, median_steps_to_goal, tick_read_back, to_transfers, vet_all, Transfer,
 };
-use crate::files::{self};
-use crate::outputs::{self, OutputError};
-use crate::units;
-use crate::vetting::{PhysicsTarget, TrialReport};
+use gaitlab_lab::files::{self};
+use gaitlab_lab::outputs::{self, OutputError};
+use gaitlab_lab::units;
+use gaitlab_lab::vetting::{PhysicsTarget, TrialReport};
 use gaitlab_plot::{self as plot, SweepPoint};
 
 /// The transfer count at one value of a swept parameter.

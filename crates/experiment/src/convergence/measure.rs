@@ -7,14 +7,14 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::calibration::design::{design, DesignSettings};
-use crate::calibration::measure::measure;
-use crate::ruleset::RuleSetFile;
-use crate::vetting::{self, PhysicsTarget, VetError, VetSettings};
 use gaitlab_core::action::{Command, LegAction, N_LEGS};
 use gaitlab_core::body::{Body, Pose};
 use gaitlab_core::execution::Controller;
 use gaitlab_core::robot::RobotSpec;
+use gaitlab_lab::calibration::design::{design, DesignSettings};
+use gaitlab_lab::calibration::measure::measure;
+use gaitlab_lab::ruleset::RuleSetFile;
+use gaitlab_lab::vetting::{self, PhysicsTarget, VetError, VetSettings};
 use gaitlab_lcs::episode::Mode;
 use gaitlab_physics::PhysicsError;
 use rayon::prelude::*;

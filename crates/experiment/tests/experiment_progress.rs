@@ -5,7 +5,7 @@
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use gaitlab_lab::experiment::{self, resume, ExperimentFile, Progress};
+use gaitlab_experiment::{self as experiment, resume, ExperimentFile, Progress};
 
 /// Two seeds, vetted with stop-at-fall (trials end early), a sweep of two values and a
 /// family of two robots: every kind of vetting unit, in seconds.

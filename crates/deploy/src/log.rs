@@ -12,13 +12,13 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use crate::files::{self, FileError};
-use crate::outputs::write_json;
 use gaitlab_core::action::N_JOINTS;
 use gaitlab_core::execution::Controller;
+use gaitlab_lab::files::{self, FileError};
+use gaitlab_lab::outputs::write_json;
 use gaitlab_servo::serial_robot::Cycle;
 
-use super::DeployError;
+use crate::DeployError;
 
 /// One row of the run log.
 #[derive(Clone, Debug, Serialize)]

@@ -5,16 +5,16 @@ use std::sync::Mutex;
 
 use serde::Serialize;
 
-use crate::experiment::file::ExperimentError;
-use crate::experiment::part::Todo;
-use crate::experiment::protocol::Units;
-use crate::experiment::resume;
-use crate::experiment::transfer::{tick_read_back, Transfer};
-use crate::family::Family;
-use crate::files::{self};
-use crate::outputs::{self};
-use crate::units;
-use crate::vetting::{self, PhysicsTarget, VetSettings};
+use crate::file::ExperimentError;
+use crate::part::Todo;
+use crate::protocol::Units;
+use crate::resume;
+use crate::transfer::{tick_read_back, Transfer};
+use gaitlab_lab::family::Family;
+use gaitlab_lab::files::{self};
+use gaitlab_lab::outputs::{self};
+use gaitlab_lab::units;
+use gaitlab_lab::vetting::{self, PhysicsTarget, VetSettings};
 use gaitlab_physics::overrides::{self, Overrides};
 use rayon::prelude::*;
 
