@@ -12,12 +12,7 @@ fn paper_protocol(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/paper.toml");
     let exp = ExperimentFile::load(&path).expect("experiments/paper.toml loads");
     let (robot, _) = exp.robot().expect("robot loads");
-    let target = gaitlab_lab::vetting::PhysicsTarget {
-        urdf_xml: gaitlab_core::oct1b::OCT1B_URDF,
-        urdf_label: gaitlab_core::oct1b::EMBEDDED_URDF_LABEL,
-        overrides: &exp.set,
-        physics: &exp.physics,
-    };
+    let target = gaitlab_physics::PhysicsSpec::embedded(&exp.set, &exp.physics);
     let mut g = c.benchmark_group("experiment");
     g.sample_size(10);
     g.bench_function("paper_learning_10x90", |b| {

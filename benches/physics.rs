@@ -26,6 +26,7 @@
 //!   in parallel (rayon, as the lab does), default vet settings, no file output. Printed: how
 //!   many passed, and the wall time of one run outside the measured loop.
 
+use gaitlab_physics::PhysicsSpec;
 use std::hint::black_box;
 use std::path::Path;
 use std::time::Instant;
@@ -42,7 +43,7 @@ use gaitlab_core::robot::RobotSpec;
 use gaitlab_experiment::{learn_all, ExperimentFile};
 use gaitlab_lab::learning::LearningRun;
 use gaitlab_lab::ruleset::RuleSetFile;
-use gaitlab_lab::vetting::{vet, PhysicsTarget, VetSettings, Vetting};
+use gaitlab_lab::vetting::{vet, VetSettings, Vetting};
 use gaitlab_lcs::episode::Mode;
 use gaitlab_physics::{PhysicsModel, PhysicsParams};
 
@@ -135,7 +136,7 @@ fn rule_set(run: &LearningRun) -> (RuleSetFile, String) {
     (file, text)
 }
 
-fn vet_one(rules: &(RuleSetFile, String), target: &PhysicsTarget, s: &VetSettings) -> Vetting {
+fn vet_one(rules: &(RuleSetFile, String), target: &PhysicsSpec, s: &VetSettings) -> Vetting {
     vet(
         &rules.0,
         rules.1.as_bytes(),
@@ -155,12 +156,7 @@ fn vetting(c: &mut Criterion) {
     assert_eq!(exp.seeds, (1..=10).collect::<Vec<u64>>());
     assert!(exp.urdf.is_none(), "the embedded URDF");
     let robot = RobotSpec::oct1b();
-    let target = PhysicsTarget {
-        urdf_xml: OCT1B_URDF,
-        urdf_label: EMBEDDED_URDF_LABEL,
-        overrides: &exp.set,
-        physics: &exp.physics,
-    };
+    let target = PhysicsSpec::embedded(&exp.set, &exp.physics);
     let rule_sets: Vec<(RuleSetFile, String)> = learn_all(&exp, &robot, &target, &|| {})
         .expect("learns")
         .iter()

@@ -5,6 +5,7 @@
 //! with `/usr/bin/time` instead: criterion's 10 samples would take an hour
 //! (docs/reality-gap.md).
 
+use gaitlab_physics::PhysicsSpec;
 use std::hint::black_box;
 use std::path::Path;
 
@@ -15,14 +16,13 @@ use gaitlab_core::urdf;
 use gaitlab_experiment::comparison;
 use gaitlab_experiment::{learn_all, ExperimentFile};
 use gaitlab_lab::calibration;
-use gaitlab_lab::vetting::PhysicsTarget;
 
 fn reality_gap(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/reality-gap.toml");
     let exp = ExperimentFile::load(&path).expect("experiments/reality-gap.toml loads");
     let (xml, label) =
         gaitlab_core::oct1b::urdf_text_or_embedded(exp.urdf.as_deref()).expect("URDF");
-    let target = PhysicsTarget {
+    let target = PhysicsSpec {
         urdf_xml: &xml,
         urdf_label: &label,
         overrides: &exp.set,

@@ -1,6 +1,7 @@
 //! `gaitlab calibrate`: the boat model's parameters fitted to the physics model, the
 //! parameter file and its evidence written by the lab.
 
+use gaitlab_physics::PhysicsSpec;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -13,7 +14,6 @@ use gaitlab_boat::BoatParams;
 use gaitlab_lab::calibration::params_file as boat_params;
 use gaitlab_lab::calibration::{self, DesignSettings};
 use gaitlab_lab::inputs;
-use gaitlab_lab::vetting::PhysicsTarget;
 use gaitlab_physics::overrides::Overrides;
 
 /// Fit the boat model's parameters to the physics model from a set of leg transitions.
@@ -94,7 +94,7 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
         None => BoatParams::default(),
     };
     let (xml, label) = gaitlab_core::oct1b::urdf_text_or_embedded(a.urdf.as_deref())?;
-    let target = PhysicsTarget {
+    let target = PhysicsSpec {
         urdf_xml: &xml,
         urdf_label: &label,
         overrides: &overrides,

@@ -1,6 +1,7 @@
 //! `gaitlab vet`: a learned rule set vetted on the physics model; the verdict decides
 //! the exit status (0 pass, 2 fail, 1 error).
 
+use gaitlab_physics::PhysicsSpec;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -15,7 +16,7 @@ use gaitlab_lab::calibration::params_file as boat_params;
 use gaitlab_lab::grounding::file::CorrectionsFile;
 use gaitlab_lab::inputs;
 use gaitlab_lab::provenance::sha256_hex;
-use gaitlab_lab::vetting::{self, PhysicsTarget, VetSettings};
+use gaitlab_lab::vetting::{self, VetSettings};
 use gaitlab_lcs::episode::Mode;
 use gaitlab_physics::overrides::Overrides;
 
@@ -124,7 +125,7 @@ pub fn run(a: VetArgs) -> Result<ExitCode> {
         Some(p) => gaitlab_core::oct1b::urdf_text_or_embedded(Some(p))?,
         None => inputs::recorded_urdf(&file, &a.rules)?,
     };
-    let target = PhysicsTarget {
+    let target = PhysicsSpec {
         urdf_xml: &xml,
         urdf_label: &label,
         overrides: &overrides,

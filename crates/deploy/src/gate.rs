@@ -4,13 +4,14 @@
 //! report bit for bit and passes. The fields of a report can be edited by anyone; a
 //! re-run cannot be argued with.
 
+use gaitlab_physics::PhysicsSpec;
 use serde::Serialize;
 use serde_json::Value;
 
 use gaitlab_core::execution::Controller;
 use gaitlab_lab::provenance::sha256_hex;
 use gaitlab_lab::ruleset::RuleSetFile;
-use gaitlab_lab::vetting::{self, PhysicsTarget, VetReport, VetSettings};
+use gaitlab_lab::vetting::{self, VetReport, VetSettings};
 use gaitlab_lcs::episode::Mode;
 use gaitlab_physics::{Overrides, PhysicsParams};
 
@@ -195,7 +196,7 @@ pub fn reverify(
             ),
         });
     }
-    let target = PhysicsTarget {
+    let target = PhysicsSpec {
         urdf_xml,
         urdf_label,
         overrides: &p.overrides,

@@ -4,6 +4,7 @@
 //! with noise, ...), every arm's rule sets vetted on the same nominal robot and the same
 //! perturbed family; one table of transfer rates, steps, falls and turning (total and per cm walked).
 
+use gaitlab_physics::PhysicsSpec;
 use std::path::Path;
 
 use serde::Serialize;
@@ -20,7 +21,7 @@ use gaitlab_lab::calibration::{self, Calibration};
 use gaitlab_lab::files;
 use gaitlab_lab::learning::LearnOn;
 use gaitlab_lab::outputs::{self, OutputError};
-use gaitlab_lab::vetting::{PhysicsTarget, TrialReport};
+use gaitlab_lab::vetting::TrialReport;
 use gaitlab_plot::{self as plot, ArmBar};
 
 /// What one arm cost in wall-clock time (`timing.csv`).
@@ -270,7 +271,7 @@ pub fn run_part(
     part: &mut Part,
 ) -> Result<Option<Comparison>, ExperimentError> {
     let (xml, label) = gaitlab_core::oct1b::urdf_text_or_embedded(exp.urdf.as_deref())?;
-    let target = PhysicsTarget {
+    let target = PhysicsSpec {
         urdf_xml: &xml,
         urdf_label: &label,
         overrides: &exp.set,

@@ -1,5 +1,6 @@
 //! `[family]`: the learned rule sets vetted on every robot of the perturbed family.
 
+use gaitlab_physics::PhysicsSpec;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
@@ -14,7 +15,7 @@ use gaitlab_lab::family::Family;
 use gaitlab_lab::files::{self};
 use gaitlab_lab::outputs::{self};
 use gaitlab_lab::units;
-use gaitlab_lab::vetting::{self, PhysicsTarget, VetSettings};
+use gaitlab_lab::vetting::{self, VetSettings};
 use gaitlab_physics::overrides::{self, Overrides};
 use rayon::prelude::*;
 
@@ -67,7 +68,7 @@ pub(crate) fn family_dir(out: &Path, k: usize) -> PathBuf {
 fn vet_family(
     u: &Units,
     fam: &Family,
-    target: &PhysicsTarget,
+    target: &PhysicsSpec,
     on_command: &(dyn Fn() + Sync),
 ) -> Result<Vec<FamilyVet>, ExperimentError> {
     let exp = u.exp;
@@ -119,10 +120,7 @@ fn vet_family(
                 file,
                 text.as_bytes(),
                 &format!("seed-{}/rules.json", file.seed),
-                &PhysicsTarget {
-                    overrides: &members[j],
-                    ..*target
-                },
+                &target.with_overrides(&members[j]),
                 &VetSettings {
                     stop_at_fall: exp.vet.stop_at_fall || fam.stop_at_fall,
                     // Only the family's reports are written (no traces): recording frames
@@ -175,7 +173,7 @@ fn vet_family(
 pub(crate) fn run_family(
     u: &Units,
     fam: &Family,
-    target: &PhysicsTarget,
+    target: &PhysicsSpec,
     on_command: &(dyn Fn() + Sync),
 ) -> Result<Vec<FamilyVet>, ExperimentError> {
     let family = vet_family(u, fam, target, on_command)?;

@@ -3,6 +3,7 @@
 //! each vetting is a unit marked complete once written (`units`); a complete unit is
 //! read back rather than redone (`resume`), so a resumed run writes the same bytes.
 
+use gaitlab_physics::PhysicsSpec;
 use std::path::Path;
 
 use crate::family::family_dir;
@@ -26,7 +27,7 @@ use gaitlab_lab::outputs::{self, OutputError};
 use gaitlab_lab::provenance::{sha256_hex, Hashed};
 use gaitlab_lab::ruleset::RuleSetFile;
 use gaitlab_lab::units;
-use gaitlab_lab::vetting::{self, PhysicsTarget};
+use gaitlab_lab::vetting::{self};
 use gaitlab_plot::{self as plot, Trajectory};
 use rayon::prelude::*;
 
@@ -36,7 +37,7 @@ use rayon::prelude::*;
 pub fn learn_all(
     exp: &ExperimentFile,
     robot: &RobotSpec,
-    target: &PhysicsTarget,
+    target: &PhysicsSpec,
     on_episode: &(dyn Fn() + Sync),
 ) -> Result<Vec<LearningRun>, ExperimentError> {
     let runs: Vec<_> = exp
@@ -68,7 +69,7 @@ pub const GROUNDING_FAMILY_SEED: u64 = 1_000_003;
 fn learn_seed(
     exp: &ExperimentFile,
     robot: &RobotSpec,
-    target: &PhysicsTarget,
+    target: &PhysicsSpec,
     seed: u64,
     on_episode: &(dyn Fn() + Sync),
 ) -> Result<(LearningRun, Vec<Round>), ExperimentError> {
@@ -89,15 +90,7 @@ fn learn_seed(
         return Ok((run, Vec::new()));
     }
     let members = grounding_family(exp);
-    let family: Vec<PhysicsTarget> = members
-        .iter()
-        .map(|o| PhysicsTarget {
-            urdf_xml: target.urdf_xml,
-            urdf_label: target.urdf_label,
-            overrides: o,
-            physics: target.physics,
-        })
-        .collect();
+    let family: Vec<PhysicsSpec> = members.iter().map(|o| target.with_overrides(o)).collect();
     let rounds = ground(&mut run, robot, target, &family, &exp.grounding, tick)?;
     Ok((run, rounds))
 }
@@ -137,7 +130,7 @@ pub fn run_part(
     // Read once: the boat's robot spec and the physics model both come from this text.
     let (urdf_xml, urdf_label) = gaitlab_core::oct1b::urdf_text_or_embedded(exp.urdf.as_deref())?;
     let robot = urdf::robot_from_str(&urdf_xml, &urdf_label)?;
-    let nominal = PhysicsTarget {
+    let nominal = PhysicsSpec {
         urdf_xml: &urdf_xml,
         urdf_label: &urdf_label,
         overrides: &exp.set,
@@ -197,12 +190,7 @@ pub fn run_part(
             + exp.sweep.as_ref().map_or(0, |s| s.values.len()) as u64
             + exp.family.as_ref().map_or(0, |f| f.robots) as u64;
         (progress.on_vet_start)(per_pass * passes);
-        let target = PhysicsTarget {
-            urdf_xml: &urdf_xml,
-            urdf_label: &urdf_label,
-            overrides: &exp.set,
-            physics: &exp.physics,
-        };
+        let target = nominal;
         let started = Instant::now();
         transfers = vet_nominal(
             exp,
@@ -361,7 +349,7 @@ impl LearningUnit<'_> {
     fn run(
         &self,
         robot: &RobotSpec,
-        target: &PhysicsTarget,
+        target: &PhysicsSpec,
         on_episode: &(dyn Fn() + Sync),
     ) -> Result<LearnedUnit, ExperimentError> {
         let (exp, seed, dir, hash) = (self.exp, self.seed, self.dir(), self.hash());
@@ -425,7 +413,7 @@ fn vet_nominal(
     seed_rules: &[Option<(RuleSetFile, String)>],
     out: &Path,
     part: &Part,
-    target: &PhysicsTarget,
+    target: &PhysicsSpec,
     on_command: &(dyn Fn() + Sync),
 ) -> Result<Vec<Option<Transfer>>, ExperimentError> {
     let done: Vec<_> = seed_rules

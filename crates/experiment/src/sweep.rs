@@ -1,5 +1,6 @@
 //! `[sweep]`: the learned rule sets vetted once per value of one `--set` parameter.
 
+use gaitlab_physics::PhysicsSpec;
 use std::path::Path;
 
 use serde::Serialize;
@@ -14,7 +15,7 @@ use crate::transfer::{
 use gaitlab_lab::files::{self};
 use gaitlab_lab::outputs::{self, OutputError};
 use gaitlab_lab::units;
-use gaitlab_lab::vetting::{PhysicsTarget, TrialReport};
+use gaitlab_lab::vetting::TrialReport;
 use gaitlab_plot::{self as plot, SweepPoint};
 
 /// The transfer count at one value of a swept parameter.
@@ -54,7 +55,7 @@ pub(crate) fn sweep_row(parameter: &str, value: f64, vetted: &[Transfer]) -> Swe
 pub(crate) fn run_sweep(
     u: &Units,
     sw: &Sweep,
-    target: &PhysicsTarget,
+    target: &PhysicsSpec,
     on_command: &(dyn Fn() + Sync),
 ) -> Result<Vec<SweepRow>, ExperimentError> {
     let exp = u.exp;
@@ -88,10 +89,7 @@ pub(crate) fn run_sweep(
             None => {
                 let mut o = exp.set.clone();
                 o.set(&sw.parameter, value)?;
-                let t = PhysicsTarget {
-                    overrides: &o,
-                    ..*target
-                };
+                let t = target.with_overrides(&o);
                 let vetted = to_transfers(vet_all(exp, u.rule_sets, &t, on_command)?, u.rule_sets);
                 for v in &vetted {
                     files::write_atomic(

@@ -2,7 +2,8 @@
 
 use crate::file::ExperimentFile;
 use gaitlab_lab::ruleset::RuleSetFile;
-use gaitlab_lab::vetting::{self, PhysicsTarget, TrialReport, VetError, VetReport, Vetting};
+use gaitlab_lab::vetting::{self, TrialReport, VetError, VetReport, Vetting};
+use gaitlab_physics::PhysicsSpec;
 use rayon::prelude::*;
 
 /// One rule set's transfer: its vetting on the physics model.
@@ -54,7 +55,7 @@ pub(crate) fn tick_read_back(
 pub(crate) fn vet_one(
     exp: &ExperimentFile,
     (file, text): &(RuleSetFile, String),
-    target: &PhysicsTarget,
+    target: &PhysicsSpec,
     on_command: &(dyn Fn() + Sync),
 ) -> Result<Vetting, VetError> {
     vetting::vet(
@@ -73,7 +74,7 @@ pub(crate) fn vet_one(
 pub(crate) fn vet_all(
     exp: &ExperimentFile,
     rules: &[(RuleSetFile, String)],
-    target: &PhysicsTarget,
+    target: &PhysicsSpec,
     on_command: &(dyn Fn() + Sync),
 ) -> Result<Vec<Vetting>, VetError> {
     let mut exp = exp.clone();

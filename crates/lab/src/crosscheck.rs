@@ -9,6 +9,7 @@
 //! rapier shows here. [`run_and_write`] is `gaitlab stability --physics`: it loads the
 //! inputs, runs the check and writes its report.
 
+use gaitlab_physics::PhysicsSpec;
 use std::path::{Path, PathBuf};
 
 use rand::SeedableRng;
@@ -18,7 +19,6 @@ use serde::Serialize;
 use crate::files::{self, FileError, PlotWriteError};
 use crate::inputs::{self, InputError};
 use crate::outputs::{write_csv, write_json, OutputError};
-use crate::vetting::PhysicsTarget;
 use gaitlab_core::action::{Command, N_COMMANDS, N_LEGS};
 use gaitlab_core::body::{Body, Pose};
 use gaitlab_core::robot::RobotSpec;
@@ -637,7 +637,7 @@ pub fn run_and_write(
     let overrides = Overrides::parse(r.set)?;
     let (xml, label) = gaitlab_core::oct1b::urdf_text_or_embedded(r.urdf)?;
     let physics = inputs::load_physics(r.physics_params)?;
-    let target = PhysicsTarget {
+    let target = PhysicsSpec {
         urdf_xml: &xml,
         urdf_label: &label,
         overrides: &overrides,

@@ -26,4 +26,4 @@ pub mod walk;
 pub use calibration::{BoatParamsFile, Calibration};
 pub use learning::{learn, LearningRun};
 pub use ruleset::RuleSetFile;
-pub use vetting::{vet, vet_with_boat, PhysicsTarget, VetReport, VetSettings, Vetting};
+pub use vetting::{vet, vet_with_boat, VetReport, VetSettings, Vetting};

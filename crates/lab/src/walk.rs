@@ -2,6 +2,7 @@
 //! (`gaitlab walk`): one row per step with the pose, stability and what the body measured.
 //! The result is CSV text for the caller to print; nothing is written to a file.
 
+use gaitlab_physics::PhysicsSpec;
 use std::path::Path;
 
 use rand::SeedableRng;
@@ -9,7 +10,6 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::gait_file::{read_commands, GaitFileError};
 use crate::inputs::{self, InputError};
-use crate::vetting::PhysicsTarget;
 use gaitlab_boat::{BoatModel, BoatParams, TurnConvention};
 use gaitlab_core::action::{Command, N_LEGS};
 use gaitlab_core::body::{Body, Observation, Pose};
@@ -109,7 +109,7 @@ pub fn walk(
             let overrides = Overrides::parse(set)?;
             let physics = inputs::load_physics(physics)?;
             let (xml, label) = gaitlab_core::oct1b::urdf_text_or_embedded(urdf)?;
-            let target = PhysicsTarget {
+            let target = PhysicsSpec {
                 urdf_xml: &xml,
                 urdf_label: &label,
                 overrides: &overrides,

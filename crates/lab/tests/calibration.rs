@@ -5,12 +5,11 @@
 use gaitlab_boat::{motion, BoatParams, TurnConvention};
 use gaitlab_core::action::Command;
 use gaitlab_core::execution::{Controller, Execution};
-use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_lab::calibration::{self, design, DesignSettings, Measurement, Sample, Transition};
-use gaitlab_lab::vetting::PhysicsTarget;
 use gaitlab_physics::Overrides;
 use gaitlab_physics::PhysicsParams;
+use gaitlab_physics::PhysicsSpec;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -161,12 +160,7 @@ fn against_physics_the_fit_reports_its_residuals() {
     );
     let o = Overrides::default();
     let p = PhysicsParams::default();
-    let target = PhysicsTarget {
-        urdf_xml: OCT1B_URDF,
-        urdf_label: EMBEDDED_URDF_LABEL,
-        overrides: &o,
-        physics: &p,
-    };
+    let target = PhysicsSpec::embedded(&o, &p);
     let m = calibration::measure(&target, &d, &Controller::default(), &|| {}).unwrap();
     assert_eq!(m.len(), 60);
     // Example 1 on physics: 7.6 cm forward (docs/physics.md).

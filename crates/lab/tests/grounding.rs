@@ -6,22 +6,16 @@ mod common;
 
 use gaitlab_core::action::Command;
 use gaitlab_core::body::Body;
-use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_lab::grounding::{ground, measure, Grounding, Walk, POLICY_COMMANDS};
 use gaitlab_lab::learning::{learn, LearningParams};
 use gaitlab_lab::vetting::cycle::{boat_commands, find_cycle, screen, MAX_PERIOD};
-use gaitlab_lab::vetting::PhysicsTarget;
+use gaitlab_physics::PhysicsSpec;
 use gaitlab_physics::{Overrides, PhysicsParams};
 use rand::SeedableRng;
 
-fn target<'a>(overrides: &'a Overrides, physics: &'a PhysicsParams) -> PhysicsTarget<'a> {
-    PhysicsTarget {
-        urdf_xml: OCT1B_URDF,
-        urdf_label: EMBEDDED_URDF_LABEL,
-        overrides,
-        physics,
-    }
+fn target<'a>(overrides: &'a Overrides, physics: &'a PhysicsParams) -> PhysicsSpec<'a> {
+    PhysicsSpec::embedded(overrides, physics)
 }
 
 #[test]

@@ -3,10 +3,11 @@
 
 mod common;
 use common::{learned, vet_with};
+use gaitlab_physics::PhysicsSpec;
 
 use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
 use gaitlab_lab::provenance::sha256_hex;
-use gaitlab_lab::vetting::{vet, write_vetting, PhysicsTarget, VetReport, VetSettings, SCHEMA};
+use gaitlab_lab::vetting::{vet, write_vetting, VetReport, VetSettings, SCHEMA};
 use gaitlab_lcs::episode::Mode;
 use gaitlab_physics::Overrides;
 use gaitlab_physics::PhysicsParams;
@@ -157,12 +158,7 @@ fn bad_settings_and_bad_models_are_errors() {
         ..PhysicsParams::default()
     };
     let none = Overrides::default();
-    let target = PhysicsTarget {
-        urdf_xml: OCT1B_URDF,
-        urdf_label: EMBEDDED_URDF_LABEL,
-        overrides: &none,
-        physics: &physics,
-    };
+    let target = PhysicsSpec::embedded(&none, &physics);
     let e = vet(
         &file,
         text.as_bytes(),
@@ -174,7 +170,7 @@ fn bad_settings_and_bad_models_are_errors() {
     .expect_err("bad physics refused");
     assert!(e.to_string().contains("physics.dt"), "{e}");
     let broken = OCT1B_URDF.replace("<joint name=\"L2_alpha\"", "<joint name=\"L2_knee\"");
-    let target = PhysicsTarget {
+    let target = PhysicsSpec {
         urdf_xml: &broken,
         urdf_label: "broken.urdf",
         overrides: &none,
@@ -237,12 +233,7 @@ fn every_trial_ticks_max_steps_commands_even_when_it_stops_early() {
     let (file, text) = learned(2, 20, 60);
     let physics = PhysicsParams::default();
     let overrides = Overrides::default();
-    let target = PhysicsTarget {
-        urdf_xml: OCT1B_URDF,
-        urdf_label: EMBEDDED_URDF_LABEL,
-        overrides: &overrides,
-        physics: &physics,
-    };
+    let target = PhysicsSpec::embedded(&overrides, &physics);
     let s = VetSettings {
         stop_at_fall: true,
         ..settings(3, Mode::Learning)

@@ -3,6 +3,7 @@
 //! simulates.
 //!
 //! Modules: `params` (the settings), `overrides` (edits of the robot and the settings),
+//! `spec` (the recipe: which robot, which overrides, which settings),
 //! `urdf_prep` (the URDF made ready for rapier), `world` (a
 //! fresh rapier world and the handles into it, in either joint formulation), `model` (the
 //! simulation and its `Body` implementation), `trace` (frames within moves and the
@@ -14,6 +15,7 @@ pub mod mjcf;
 pub mod model;
 pub mod overrides;
 pub mod params;
+pub mod spec;
 pub mod trace;
 mod urdf_prep;
 mod world;
@@ -22,4 +24,5 @@ pub use error::PhysicsError;
 pub use model::{CommandOutcome, PhysicsModel};
 pub use overrides::{OverrideError, Overrides};
 pub use params::{JointModel, PhysicsParams};
+pub use spec::PhysicsSpec;
 pub use trace::{Frame, LinkGeometry, LinkPose, PlacedShape, Shape};

@@ -3,6 +3,7 @@
 //! learned rule sets. Each runs on fresh models of the embedded robot with the setting's
 //! parameters, in parallel, and keeps its inputs' order.
 
+use gaitlab_physics::PhysicsSpec;
 use std::time::Instant;
 
 use serde::Serialize;
@@ -14,7 +15,7 @@ use gaitlab_core::robot::RobotSpec;
 use gaitlab_lab::calibration::design::{design, DesignSettings};
 use gaitlab_lab::calibration::measure::measure;
 use gaitlab_lab::ruleset::RuleSetFile;
-use gaitlab_lab::vetting::{self, PhysicsTarget, VetError, VetSettings};
+use gaitlab_lab::vetting::{self, VetError, VetSettings};
 use gaitlab_lcs::episode::Mode;
 use gaitlab_physics::PhysicsError;
 use rayon::prelude::*;
@@ -32,7 +33,7 @@ pub struct Example1 {
 }
 
 /// Run Example 1 on a model built by `target`.
-pub fn example_1(target: &PhysicsTarget) -> Result<Example1, PhysicsError> {
+pub fn example_1(target: &PhysicsSpec) -> Result<Example1, PhysicsError> {
     let mut m = target.model()?;
     let start = m.reset(&Command::STANDING, Pose::default())?;
     let to = Command([LegAction::BackDown; N_LEGS]);
@@ -65,7 +66,7 @@ pub struct Standing {
 /// Reset each command's model in `11111111`, execute the command (no set-back: the
 /// verdict is the move's), and record whether it ended stable. `on_done` after each.
 pub fn from_standing(
-    target: &PhysicsTarget,
+    target: &PhysicsSpec,
     commands: &[Command],
     on_done: &(dyn Fn() + Sync),
 ) -> Result<Standing, PhysicsError> {
@@ -108,7 +109,7 @@ pub type Move = (f64, f64, f64, bool);
 /// The calibration design's transitions (seed 1, margins of 2 cm, so none should fall),
 /// each from its settled `from` stance.
 pub fn design_moves(
-    target: &PhysicsTarget,
+    target: &PhysicsSpec,
     robot: &RobotSpec,
     transitions: usize,
     on_done: &(dyn Fn() + Sync),
@@ -138,7 +139,7 @@ pub struct RuleSetRun {
 
 /// Vet every rule set once in `mode` (the vetting's other defaults), in parallel.
 pub fn vet_rule_sets(
-    target: &PhysicsTarget,
+    target: &PhysicsSpec,
     rule_sets: &[(RuleSetFile, String)],
     mode: Mode,
     on_command: &(dyn Fn() + Sync),

@@ -13,6 +13,7 @@ pub mod file;
 pub mod measure;
 pub mod report;
 
+use gaitlab_physics::PhysicsSpec;
 use std::path::Path;
 
 use serde::Serialize;
@@ -23,13 +24,13 @@ pub use report::{SettingResult, Study, Tolerances};
 use crate::protocol::learn_all;
 use crate::{ExperimentError, ExperimentFile};
 use gaitlab_core::action::Command;
-use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
+use gaitlab_core::oct1b::EMBEDDED_URDF_LABEL;
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_lab::crosscheck::sample_commands;
 use gaitlab_lab::files::{self, FileError};
 use gaitlab_lab::outputs::{write_csv, write_json, OutputError};
 use gaitlab_lab::ruleset::RuleSetFile;
-use gaitlab_lab::vetting::{PhysicsTarget, VetError};
+use gaitlab_lab::vetting::VetError;
 use gaitlab_lcs::episode::Mode;
 use gaitlab_physics::{Overrides, PhysicsError, PhysicsParams};
 use measure::{design_moves, example_1, from_standing, vet_rule_sets};
@@ -159,13 +160,8 @@ fn learn_rule_sets(
 
 /// The embedded robot with no overrides, under `physics`: what every setting of a study
 /// is measured on.
-fn embedded<'a>(physics: &'a PhysicsParams, overrides: &'a Overrides) -> PhysicsTarget<'a> {
-    PhysicsTarget {
-        urdf_xml: OCT1B_URDF,
-        urdf_label: EMBEDDED_URDF_LABEL,
-        overrides,
-        physics,
-    }
+fn embedded<'a>(physics: &'a PhysicsParams, overrides: &'a Overrides) -> PhysicsSpec<'a> {
+    PhysicsSpec::embedded(overrides, physics)
 }
 
 /// Example 1, the from-standing commands and the design's moves under `setting`.

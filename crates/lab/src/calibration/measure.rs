@@ -1,10 +1,10 @@
 //! Measuring the designed transitions on the physics model, each from a settled stance,
 //! in the starting body frame.
 
-use crate::vetting::PhysicsTarget;
 use gaitlab_core::body::{Body, Pose};
 use gaitlab_core::execution::{Controller, Execution};
 use gaitlab_physics::PhysicsError;
+use gaitlab_physics::PhysicsSpec;
 use rayon::prelude::*;
 
 use crate::calibration::design::Transition;
@@ -29,7 +29,7 @@ pub struct Measurement {
 /// model settled in its `from` stance, in parallel; `on_done` is told after each. Results keep the design's
 /// order and do not depend on scheduling.
 pub fn measure(
-    target: &PhysicsTarget,
+    target: &PhysicsSpec,
     transitions: &[Transition],
     controller: &Controller,
     on_done: &(dyn Fn() + Sync),

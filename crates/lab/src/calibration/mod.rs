@@ -31,12 +31,12 @@ pub use measure::{measure, Measurement};
 pub use params_file::{load_params, BoatParamsError, BoatParamsFile, CalibrationRecord};
 pub use residuals::{calibrate, Calibration, GroupResiduals, Residuals, TransitionRow};
 
+use gaitlab_physics::PhysicsSpec;
 use std::path::Path;
 
 use crate::files::{self, PlotWriteError};
 use crate::outputs::{self, OutputError};
 use crate::provenance::{sha256_hex, Hashed};
-use crate::vetting::PhysicsTarget;
 use gaitlab_boat::BoatParams;
 use gaitlab_core::execution::Controller;
 use gaitlab_physics::PhysicsError;
@@ -69,7 +69,7 @@ pub enum CalibrationError {
 /// as `controller` does, and fit, from the `base` parameters (see [`calibrate`]);
 /// returns the calibration with the record of what was measured.
 pub fn run(
-    target: &PhysicsTarget,
+    target: &PhysicsSpec,
     base: &BoatParams,
     settings: &DesignSettings,
     controller: &Controller,

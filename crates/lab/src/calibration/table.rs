@@ -5,13 +5,13 @@
 //! (falling back to the fitted linear boat for keys it lacks), beside the linear boat's
 //! error on the same moves.
 
+use gaitlab_physics::PhysicsSpec;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::calibration::design::Transition;
 use crate::calibration::measure::{measure, Measurement};
-use crate::vetting::PhysicsTarget;
 use gaitlab_boat::table::{build_table, move_key, MeasuredMove, MotionEntry, MotionIndex};
 use gaitlab_boat::{phase_supports, predict, stroke_counts, BoatParams};
 use gaitlab_core::action::{Command, N_COMMANDS};
@@ -87,7 +87,7 @@ const TABLE_STREAM: u64 = 3;
 /// Measure `moves` random moves on `target` under `controller` and build the table;
 /// `linear` is the fitted linear boat its statistics are compared with.
 pub fn measure_table(
-    target: &PhysicsTarget,
+    target: &PhysicsSpec,
     robot: &RobotSpec,
     controller: &Controller,
     linear: &BoatParams,

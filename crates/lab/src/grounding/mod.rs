@@ -10,13 +10,14 @@
 
 pub mod file;
 
+use gaitlab_physics::PhysicsSpec;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::learning::{more_episodes, LearningRun};
 use crate::vetting::cycle::{boat_commands, find_cycle, MAX_PERIOD};
-use crate::vetting::{PhysicsTarget, VetError};
+use crate::vetting::VetError;
 use gaitlab_boat::corrections::{merge, Measurement};
 use gaitlab_boat::legs::{fit_gains, MotionForm};
 use gaitlab_core::action::Command;
@@ -222,8 +223,8 @@ fn measure_policy(
 pub fn ground(
     run: &mut LearningRun,
     robot: &RobotSpec,
-    target: &PhysicsTarget,
-    family: &[PhysicsTarget],
+    target: &PhysicsSpec,
+    family: &[PhysicsSpec],
     g: &Grounding,
     on_episode: &mut dyn FnMut(&EpisodeRecord),
 ) -> Result<Vec<Round>, VetError> {

@@ -5,6 +5,7 @@
 //! angles; heading never enters it), so this tells in seconds which rule sets can
 //! transfer. Not part of the verdict.
 
+use gaitlab_physics::PhysicsSpec;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -12,7 +13,6 @@ use serde::{Deserialize, Serialize};
 use crate::learning::LearningParams;
 use crate::ruleset::RuleSetFile;
 use crate::vetting::run::wrap_angle;
-use crate::vetting::settings::PhysicsTarget;
 use crate::vetting::VetError;
 use gaitlab_boat::BoatModel;
 use gaitlab_core::action::Command;
@@ -238,7 +238,7 @@ fn walk<B: Body>(
 /// Screen a rule set: find its gait on its boat and walk it on `target` and on the boat.
 pub fn screen(
     rules: &RuleSetFile,
-    target: &PhysicsTarget,
+    target: &PhysicsSpec,
     seed: u64,
 ) -> Result<CycleScreen, VetError> {
     let (robot, physics) = target.robot_and_model()?;

@@ -30,6 +30,6 @@ pub use report::{
     VetStep, Vetting,
 };
 pub use run::{vet, vet_with_boat, VetError};
-pub use settings::{PhysicsTarget, VetSettings, SCHEMA, VERDICT_RULE};
+pub use settings::{VetSettings, SCHEMA, VERDICT_RULE};
 pub use trace::{read_traces, write_traces, TraceError, TRACE_SCHEMA};
 pub use write::write_vetting;

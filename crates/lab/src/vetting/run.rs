@@ -1,5 +1,6 @@
 //! Running the trials on the physics model and scoring them.
 
+use gaitlab_physics::PhysicsSpec;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -10,7 +11,7 @@ use crate::vetting::prediction::boat_prediction;
 use crate::vetting::report::{
     ContactStats, TrialFrames, TrialReport, Verdict, VetParameters, VetReport, VetStep, Vetting,
 };
-use crate::vetting::settings::{PhysicsTarget, VetSettings, SCHEMA, VERDICT_RULE};
+use crate::vetting::settings::{VetSettings, SCHEMA, VERDICT_RULE};
 use gaitlab_boat::BoatParams;
 use gaitlab_core::action::{Command, N_LEGS};
 use gaitlab_core::body::{Body, Observation, Pose};
@@ -62,7 +63,7 @@ pub fn vet(
     rules: &RuleSetFile,
     rules_bytes: &[u8],
     rules_source: &str,
-    target: &PhysicsTarget,
+    target: &PhysicsSpec,
     settings: &VetSettings,
     on_command: &(dyn Fn() + Sync),
 ) -> Result<Vetting, VetError> {
@@ -83,7 +84,7 @@ pub fn vet_with_boat(
     rules: &RuleSetFile,
     rules_bytes: &[u8],
     rules_source: &str,
-    target: &PhysicsTarget,
+    target: &PhysicsSpec,
     settings: &VetSettings,
     boat: (&BoatParams, &str),
     on_command: &(dyn Fn() + Sync),
@@ -178,7 +179,7 @@ pub fn vet_with_boat(
 
 fn run_trial(
     rules: &RuleSetFile,
-    target: &PhysicsTarget,
+    target: &PhysicsSpec,
     settings: &VetSettings,
     seed: u64,
     trial: usize,

@@ -3,8 +3,6 @@
 use serde::{Deserialize, Serialize};
 
 use gaitlab_lcs::episode::Mode;
-use gaitlab_physics::Overrides;
-use gaitlab_physics::{PhysicsError, PhysicsModel, PhysicsParams};
 
 /// Schema tag of the vetting report.
 pub const SCHEMA: &str = "gaitlab.vetting/2";
@@ -89,35 +87,6 @@ impl VetSettings {
             "vet.replay_frame_every",
             self.replay_frame_every,
             gaitlab_core::limits::MAX_FRAME_EVERY,
-        )
-    }
-}
-
-/// The robot a rule set is vetted on: URDF text with where it came from, the `--set`
-/// overrides and the physics parameters (before overrides).
-#[derive(Clone, Copy, Debug)]
-pub struct PhysicsTarget<'a> {
-    pub urdf_xml: &'a str,
-    pub urdf_label: &'a str,
-    pub overrides: &'a Overrides,
-    pub physics: &'a PhysicsParams,
-}
-
-impl PhysicsTarget<'_> {
-    /// Build the physics model (checks the URDF, the overrides and the parameters).
-    pub fn model(&self) -> Result<PhysicsModel, PhysicsError> {
-        Ok(self.robot_and_model()?.1)
-    }
-
-    /// The robot spec of the overridden robot, with its physics model.
-    pub fn robot_and_model(
-        &self,
-    ) -> Result<(gaitlab_core::robot::RobotSpec, PhysicsModel), PhysicsError> {
-        PhysicsModel::with_overrides(
-            self.urdf_xml,
-            self.urdf_label,
-            self.overrides,
-            self.physics.clone(),
         )
     }
 }

@@ -1,12 +1,13 @@
 //! What the lab's vetting tests share: a rule set learned on the boat, as `learn` would
 //! save it, and its vetting on the nominal physics model.
 
-use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
+use gaitlab_core::oct1b::EMBEDDED_URDF_LABEL;
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::task::TaskParams;
 use gaitlab_lab::learning::{learn, summarize, LearningParams};
 use gaitlab_lab::ruleset::RuleSetFile;
-use gaitlab_lab::vetting::{vet, PhysicsTarget, VetError, VetSettings, Vetting};
+use gaitlab_lab::vetting::{vet, VetError, VetSettings, Vetting};
+use gaitlab_physics::PhysicsSpec;
 use gaitlab_physics::{Overrides, PhysicsParams};
 
 /// A rule set learned on the boat, as `learn` would save it, with its JSON text.
@@ -41,12 +42,7 @@ pub fn vet_with(
     settings: &VetSettings,
 ) -> Result<Vetting, VetError> {
     let physics = PhysicsParams::default();
-    let target = PhysicsTarget {
-        urdf_xml: OCT1B_URDF,
-        urdf_label: EMBEDDED_URDF_LABEL,
-        overrides,
-        physics: &physics,
-    };
+    let target = PhysicsSpec::embedded(overrides, &physics);
     vet(
         file,
         text.as_bytes(),
