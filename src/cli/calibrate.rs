@@ -1,20 +1,17 @@
 //! `gaitlab calibrate`: the boat model's parameters fitted to the physics model, the
 //! parameter file and its evidence written by the lab.
 
-use gaitlab_physics::PhysicsSpec;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Result;
 use clap::Args;
 
-use super::common::{set_help, ControllerArgs, QuietArgs};
+use super::common::{ControllerArgs, QuietArgs, RobotArgs};
 use super::progress::progress;
 use gaitlab_boat::BoatParams;
 use gaitlab_lab::calibration::params_file as boat_params;
 use gaitlab_lab::calibration::{self, DesignSettings};
-use gaitlab_lab::inputs;
-use gaitlab_physics::overrides::Overrides;
 
 /// Fit the boat model's parameters to the physics model from a set of leg transitions.
 ///
@@ -26,16 +23,8 @@ use gaitlab_physics::overrides::Overrides;
 /// linear form fits and where it fails.
 #[derive(Args, Debug)]
 pub struct CalibrateArgs {
-    /// Robot description to measure [default: the embedded OCT1-b].
-    #[arg(long, value_name = "FILE")]
-    pub urdf: Option<PathBuf>,
-    /// Override a model parameter of the physics robot, NAME=VALUE, repeatable.
-    #[arg(long = "set", value_name = "NAME=VALUE", long_help = set_help())]
-    pub set: Vec<String>,
-    /// TOML file of physics parameters (any subset of the `[physics]` table of an
-    /// experiment file) [default: built-in].
-    #[arg(long, value_name = "FILE")]
-    pub physics: Option<PathBuf>,
+    #[command(flatten)]
+    pub robot: RobotArgs,
     /// Boat parameter file to start from: its q (the gauge), turn convention,
     /// min_margin, support and noise are kept [default: the paper's].
     #[arg(long = "boat-params", value_name = "FILE")]
@@ -87,19 +76,12 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
         )
     })?;
     let controller = a.controller.controller()?;
-    let overrides = Overrides::parse(&a.set)?;
-    let physics = inputs::load_physics(a.physics.as_deref())?;
+    let robot = a.robot.load()?;
     let base = match &a.boat_params {
         Some(p) => boat_params::load_params(p)?,
         None => BoatParams::default(),
     };
-    let (xml, label) = gaitlab_core::oct1b::urdf_text_or_embedded(a.urdf.as_deref())?;
-    let target = PhysicsSpec {
-        urdf_xml: &xml,
-        urdf_label: &label,
-        overrides: &overrides,
-        physics: &physics,
-    };
+    let target = robot.spec();
     let out = a.out.clone().unwrap_or_else(|| {
         Path::new("results")
             .join("calibration")

@@ -8,16 +8,18 @@ use std::sync::Arc;
 
 use anyhow::Result;
 use clap::Args;
+use serde::Serialize;
 
 use gaitlab_boat::TurnConvention;
 use gaitlab_core::execution::{Controller, Execution};
 use gaitlab_lab::crosscheck::Placement;
+use gaitlab_lab::inputs::{self, InputError};
 use gaitlab_lab::units;
-use gaitlab_physics::overrides;
+use gaitlab_physics::{overrides, PhysicsInputs};
 
 /// `--quiet` of the long commands (those with a progress bar): the same flag and help on
 /// each.
-#[derive(Args, Debug)]
+#[derive(Args, Debug, Serialize)]
 pub struct QuietArgs {
     /// Hide the progress bar and the progress notes on stderr; the results on stdout,
     /// warnings and errors are printed as always.
@@ -66,6 +68,45 @@ impl ControllerArgs {
     }
 }
 
+/// `--urdf`, `--set` and `--physics`: the robot a command simulates on the physics model
+/// and how, the same three flags on `vet`, `calibrate`, `walk` and `export-mjcf`.
+#[derive(Args, Debug, Serialize)]
+pub struct RobotArgs {
+    /// Robot description (URDF) [default: the embedded models/oct1b.urdf; `vet`: the
+    /// one the rule set was learned with].
+    #[arg(long, value_name = "FILE")]
+    pub urdf: Option<PathBuf>,
+    /// Override a model parameter, NAME=VALUE, repeatable. Names: friction, body_mass,
+    /// leg_scale, effort, velocity, kp, kd (see --help).
+    #[arg(long = "set", value_name = "NAME=VALUE", long_help = set_help())]
+    pub set: Vec<String>,
+    /// TOML file of physics parameters (any subset of the `[physics]` table of an
+    /// experiment file: dt, ground_friction, motor_stiffness, ...) [default: built-in].
+    #[arg(long, value_name = "FILE")]
+    pub physics: Option<PathBuf>,
+}
+
+impl RobotArgs {
+    /// The physics model's inputs: the flags read and checked, the embedded OCT1-b
+    /// without `--urdf`.
+    pub fn load(&self) -> Result<PhysicsInputs, InputError> {
+        self.load_or(inputs::embedded_urdf)
+    }
+
+    /// [`RobotArgs::load`], with `default_urdf` without `--urdf`.
+    pub fn load_or(
+        &self,
+        default_urdf: impl FnOnce() -> Result<(String, String), InputError>,
+    ) -> Result<PhysicsInputs, InputError> {
+        inputs::load_physics_inputs(
+            &self.set,
+            self.physics.as_deref(),
+            self.urdf.as_deref(),
+            default_urdf,
+        )
+    }
+}
+
 /// `--hardware` of the commands that talk to servos.
 #[derive(Args, Debug)]
 pub struct HardwareArgs {
@@ -102,7 +143,7 @@ pub enum BodyArg {
 }
 
 /// `--placement` of `stability --physics`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize)]
 pub enum PlacementArg {
     Static,
     FromStanding,
@@ -119,16 +160,10 @@ impl From<PlacementArg> for Placement {
 
 /// The long help of `--set`: every known name with its meaning.
 pub fn set_help() -> String {
-    set_help_with(
+    let mut s = String::from(
         "Override a model parameter without editing the URDF, NAME=VALUE; repeatable. The \
          values used are recorded in every report. Names:",
-    )
-}
-
-/// `intro`, then every name `--set` knows with its meaning (for a command whose `--set`
-/// needs other words, such as `walk`, which writes no report).
-pub fn set_help_with(intro: &str) -> String {
-    let mut s = String::from(intro);
+    );
     for (name, meaning) in overrides::KNOWN {
         s.push_str(&format!("\n  {name:<10} {meaning}"));
     }
@@ -141,10 +176,11 @@ pub fn prepare_out(dir: &Path) -> Result<()> {
     Ok(units::prepare_dir(dir)?)
 }
 
-/// Mark a command's outputs in `dir` complete, last: its flags are what they were made
-/// from.
-pub fn mark_out(dir: &Path, what: &str, flags: &impl std::fmt::Debug) -> Result<()> {
-    let inputs = units::inputs_hash(&[what.as_bytes(), format!("{flags:?}").as_bytes()]);
+/// Mark a command's outputs in `dir` complete, last: its flags (serialized as JSON, so
+/// the hash changes only when a flag's value does) are what they were made from.
+pub fn mark_out(dir: &Path, what: &str, flags: &impl Serialize) -> Result<()> {
+    let flags = serde_json::to_vec(flags)?;
+    let inputs = units::inputs_hash(&[what.as_bytes(), &flags]);
     Ok(units::mark(dir, what, &inputs)?)
 }
 

@@ -5,6 +5,7 @@ use std::time::Instant;
 
 use anyhow::Result;
 use clap::Args;
+use serde::Serialize;
 
 use super::common::{mark_out, prepare_out, QuietArgs};
 use super::progress::{progress, Ticker};
@@ -19,7 +20,7 @@ use gaitlab_experiment::convergence::{self, StudyFile, StudyProgress};
 /// learning) under every candidate that passes the rest. Writes convergence.json,
 /// convergence.md (the table; prints it) and timing.csv (wall-clock cost per simulated
 /// second, the one output that is not reproducible) to --out.
-#[derive(Args, Debug)]
+#[derive(Args, Debug, Serialize)]
 pub struct ConvergeArgs {
     /// The study file (TOML): the reference, the [[candidate]] settings, the sample
     /// sizes, the criteria and the experiment file whose rule sets are vetted.

@@ -7,8 +7,8 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 
-use super::common::set_help;
-use gaitlab_lab::mjcf_export::{self, MjcfRequest};
+use super::common::RobotArgs;
+use gaitlab_lab::mjcf_export;
 
 /// Write the robot as MuJoCo MJCF, to check the physics model in a second engine.
 ///
@@ -21,30 +21,17 @@ use gaitlab_lab::mjcf_export::{self, MjcfRequest};
 /// project's own physics stays rapier.
 #[derive(Args, Debug)]
 pub struct ExportMjcfArgs {
-    /// Robot description [default: the embedded models/oct1b.urdf].
-    #[arg(long, value_name = "FILE")]
-    pub urdf: Option<PathBuf>,
-    /// Override a model parameter, NAME=VALUE, repeatable: the robot (body_mass,
-    /// leg_scale, effort, velocity) or the physics (friction, kp, kd).
-    #[arg(long = "set", value_name = "NAME=VALUE", long_help = set_help())]
-    pub set: Vec<String>,
-    /// TOML file of physics parameters (any subset of the `[physics]` table of an
-    /// experiment file); dt becomes the MJCF time step, ground_friction, motor_stiffness
-    /// and motor_damping the friction and servo gains [default: built-in].
-    #[arg(long, value_name = "FILE")]
-    pub physics: Option<PathBuf>,
+    /// The robot: --physics's dt becomes the MJCF time step, its ground_friction,
+    /// motor_stiffness and motor_damping the friction and servo gains.
+    #[command(flatten)]
+    pub robot: RobotArgs,
     /// The MJCF file to write (atomically) [default: print it to standard output].
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
 }
 
 pub fn run(a: ExportMjcfArgs) -> Result<()> {
-    let done = mjcf_export::export_mjcf(&MjcfRequest {
-        urdf: a.urdf.as_deref(),
-        set: &a.set,
-        physics: a.physics.as_deref(),
-        out: a.out.as_deref(),
-    })?;
+    let done = mjcf_export::export_mjcf(&a.robot.load()?, a.out.as_deref())?;
     match &done.written {
         Some(path) => say!("{} as MJCF in {}", done.urdf_label, path.display()),
         None => {

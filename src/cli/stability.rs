@@ -14,6 +14,8 @@ use super::progress::{progress, Ticker};
 use gaitlab_boat::BoatParams;
 use gaitlab_core::stability;
 use gaitlab_lab::crosscheck::{self, CrossCheckRequest, RunProgress};
+use gaitlab_lab::inputs;
+use serde::Serialize;
 
 /// Count the statically unstable commands among all 65 536 (paper: "roughly half,
 /// 125 x 2^8").
@@ -22,7 +24,7 @@ use gaitlab_lab::crosscheck::{self, CrossCheckRequest, RunProgress};
 /// on a random sample of commands (does the body stay up, the margin's sign, which
 /// feet touch): prints the agreement table, writes crosscheck.json, crosscheck.csv
 /// and margins.svg to --out.
-#[derive(Args, Debug)]
+#[derive(Args, Debug, Serialize)]
 pub struct StabilityArgs {
     /// Robot description [default: the embedded models/oct1b.urdf].
     #[arg(long, value_name = "FILE")]
@@ -92,14 +94,18 @@ fn census(a: &StabilityArgs) -> Result<()> {
 }
 
 fn cross_check(a: &StabilityArgs) -> Result<()> {
+    let robot = inputs::load_physics_inputs(
+        &a.set,
+        a.physics_params.as_deref(),
+        a.urdf.as_deref(),
+        inputs::embedded_urdf,
+    )?;
     let request = CrossCheckRequest {
-        urdf: a.urdf.as_deref(),
+        robot: robot.spec(),
         min_margin: a.min_margin,
         samples: a.samples,
         seed: a.seed,
         placement: a.placement.into(),
-        set: &a.set,
-        physics_params: a.physics_params.as_deref(),
         out: a.out.as_deref(),
     };
     // The bar appears once the inputs are loaded, so that an error in them shows alone.

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 use clap::Args;
+use serde::Serialize;
 
 use super::common::{mark_out, prepare_out};
 use gaitlab_lab::inputs;
@@ -16,7 +17,7 @@ use gaitlab_lcs::episode::Mode;
 ///
 /// The paper's trial motion, on the model the rule set learned on: prints the outcome,
 /// writes the step log and plots.
-#[derive(Args, Debug)]
+#[derive(Args, Debug, Serialize)]
 pub struct TrialArgs {
     /// Rule set written by `learn` or `experiment` (rules.json).
     #[arg(long, value_name = "FILE")]

@@ -1,15 +1,15 @@
 //! `gaitlab vet`: a learned rule set vetted on the physics model; the verdict decides
 //! the exit status (0 pass, 2 fail, 1 error).
 
-use gaitlab_physics::PhysicsSpec;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
 use anyhow::Result;
 use clap::Args;
+use serde::Serialize;
 
-use super::common::{mark_out, prepare_out, set_help, QuietArgs};
+use super::common::{mark_out, prepare_out, QuietArgs, RobotArgs};
 use super::progress::{progress, Ticker};
 use gaitlab_core::limits;
 use gaitlab_lab::calibration::params_file as boat_params;
@@ -18,7 +18,6 @@ use gaitlab_lab::inputs;
 use gaitlab_lab::provenance::sha256_hex;
 use gaitlab_lab::vetting::{self, VetSettings};
 use gaitlab_lcs::episode::Mode;
-use gaitlab_physics::overrides::Overrides;
 
 /// Vet a learned rule set on the physics model: a verdict, its report and figures.
 ///
@@ -30,14 +29,11 @@ use gaitlab_physics::overrides::Overrides;
 ///
 /// Exit status: 0 when the rule set passes, 2 when it was vetted and failed, 1 on an
 /// error.
-#[derive(Args)]
+#[derive(Args, Debug, Serialize)]
 pub struct VetArgs {
     /// Rule set written by `learn` or `experiment` (rules.json).
     #[arg(long, value_name = "FILE")]
     pub rules: PathBuf,
-    /// Robot description to vet on [default: the one the rule set was learned with].
-    #[arg(long, value_name = "FILE")]
-    pub urdf: Option<PathBuf>,
     /// Number of trials, each from the rule set as learned, run in parallel; the rule
     /// set passes only if every trial passes.
     #[arg(long, default_value_t = 1, value_name = "N")]
@@ -65,14 +61,8 @@ pub struct VetArgs {
     /// Seed of the trials' random streams [default: the rule set's seed].
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Override a model parameter, NAME=VALUE, repeatable. Names: friction, body_mass,
-    /// leg_scale, effort, velocity, kp, kd (see `gaitlab vet --help`).
-    #[arg(long = "set", value_name = "NAME=VALUE", long_help = set_help())]
-    pub set: Vec<String>,
-    /// TOML file of physics parameters (any subset of the `[physics]` table of an
-    /// experiment file: dt, ground_friction, motor_stiffness, ...) [default: built-in].
-    #[arg(long, value_name = "FILE")]
-    pub physics: Option<PathBuf>,
+    #[command(flatten)]
+    pub robot: RobotArgs,
     /// Boat parameter file (e.g. from `gaitlab calibrate`) whose per-move predictions
     /// are checked against the physics trials (`boat_prediction` in vetting.json, not
     /// part of the verdict) [default: the boat the rule set learned on].
@@ -87,50 +77,14 @@ pub struct VetArgs {
     pub progress: QuietArgs,
 }
 
-/// The flags as `complete.json` hashes them (`mark_out`): the replay flags only when
-/// `--replay` is given, so that a vetting without it is marked with the same hash as
-/// before they existed (the golden manifest, tests/golden.rs).
-impl std::fmt::Debug for VetArgs {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let mut d = f.debug_struct("VetArgs");
-        d.field("rules", &self.rules)
-            .field("urdf", &self.urdf)
-            .field("trials", &self.trials)
-            .field("out", &self.out)
-            .field("frozen", &self.frozen)
-            .field("stop_at_fall", &self.stop_at_fall);
-        if self.replay {
-            d.field("replay", &self.replay)
-                .field("frame_every", &self.frame_every);
-        }
-        d.field("seed", &self.seed)
-            .field("set", &self.set)
-            .field("physics", &self.physics)
-            .field("boat_params", &self.boat_params);
-        if let Some(c) = &self.corrections {
-            d.field("corrections", c);
-        }
-        d.field("progress", &self.progress).finish()
-    }
-}
-
 pub fn run(a: VetArgs) -> Result<ExitCode> {
     limits::check_count("--trials", a.trials, limits::MAX_TRIALS).map_err(anyhow::Error::msg)?;
     limits::check_count("--frame-every", a.frame_every, limits::MAX_FRAME_EVERY)
         .map_err(anyhow::Error::msg)?;
-    let overrides = Overrides::parse(&a.set)?;
-    let physics = inputs::load_physics(a.physics.as_deref())?;
     let (bytes, file) = inputs::read_rule_set(&a.rules)?;
-    let (xml, label) = match &a.urdf {
-        Some(p) => gaitlab_core::oct1b::urdf_text_or_embedded(Some(p))?,
-        None => inputs::recorded_urdf(&file, &a.rules)?,
-    };
-    let target = PhysicsSpec {
-        urdf_xml: &xml,
-        urdf_label: &label,
-        overrides: &overrides,
-        physics: &physics,
-    };
+    let robot = a.robot.load_or(|| inputs::recorded_urdf(&file, &a.rules))?;
+    let target = robot.spec();
+    let xml = &robot.urdf_xml;
     let settings = VetSettings {
         enabled: true,
         trials: a.trials,
@@ -226,19 +180,20 @@ mod tests {
         vet: VetArgs,
     }
 
-    /// `complete.json` of a vetting without --replay hashes the flags as they printed
-    /// before the replay flags existed; with it, they are part of the hash.
+    /// `complete.json` hashes the flags as JSON: every flag by name, with its value.
     #[test]
-    fn the_replay_flags_are_hashed_only_when_given() {
+    fn the_flags_are_hashed_as_json() {
         let plain = Flags::parse_from(["vet", "--rules", "r.json", "--frozen"]).vet;
         assert_eq!(
-            format!("{plain:?}"),
-            "VetArgs { rules: \"r.json\", urdf: None, trials: 1, out: None, frozen: true, \
-             stop_at_fall: false, seed: None, set: [], physics: None, boat_params: None, \
-             progress: QuietArgs { quiet: false } }"
+            serde_json::to_string(&plain).unwrap(),
+            "{\"rules\":\"r.json\",\"trials\":1,\"out\":null,\"frozen\":true,\
+             \"stop_at_fall\":false,\"replay\":false,\"frame_every\":10,\"seed\":null,\
+             \"robot\":{\"urdf\":null,\"set\":[],\"physics\":null},\"boat_params\":null,\
+             \"corrections\":null,\"progress\":{\"quiet\":false}}"
         );
-        let replay =
-            Flags::parse_from(["vet", "--rules", "r.json", "--replay", "--frame-every", "5"]).vet;
-        assert!(format!("{replay:?}").contains("replay: true, frame_every: 5, seed: None"));
+        let set = Flags::parse_from(["vet", "--rules", "r.json", "--set", "kp=2"]).vet;
+        assert!(serde_json::to_string(&set)
+            .unwrap()
+            .contains("\"set\":[\"kp=2\"]"));
     }
 }

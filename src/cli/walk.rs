@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::{bail, Result};
 use clap::Args;
 
-use super::common::{set_help_with, BodyArg, TurnArg};
+use super::common::{BodyArg, RobotArgs, TurnArg};
 use gaitlab_lab::walk::{self, WalkBody};
 
 /// Walk a hand-written command sequence open loop on the physics model or the boat.
@@ -47,19 +47,10 @@ pub struct WalkArgs {
     /// or `boat` (the paper's virtual boat, default parameters).
     #[arg(long, value_enum, default_value_t = BodyArg::Physics)]
     pub body: BodyArg,
-    /// Robot description [default: the embedded models/oct1b.urdf]. The physics model
-    /// simulates it; the boat takes its stability from it.
-    #[arg(long, value_name = "FILE")]
-    pub urdf: Option<PathBuf>,
-    /// Override a physics model parameter, NAME=VALUE, repeatable (`--body physics`
-    /// only). Names: friction, body_mass, leg_scale, effort, velocity, kp, kd.
-    #[arg(long = "set", value_name = "NAME=VALUE", long_help = set_help_with(SET_HELP))]
-    pub set: Vec<String>,
-    /// TOML file of physics parameters (any subset of the `[physics]` table of an
-    /// experiment file: dt, ground_friction, motor_stiffness, ...) [default: built-in]
-    /// (`--body physics` only).
-    #[arg(long, value_name = "FILE")]
-    pub physics: Option<PathBuf>,
+    /// The robot: the physics model simulates it; the boat takes its stability from
+    /// its URDF (`--set` and `--physics`: `--body physics` only).
+    #[command(flatten)]
+    pub robot: RobotArgs,
     /// Sign of the boat's turning moment (`--body boat` only): `physical` (M = F^r -
     /// F^l, the way the physics model turns) or `paper` (eq 20 as printed,
     /// M = F^l - F^r) [default: physical].
@@ -67,16 +58,12 @@ pub struct WalkArgs {
     pub turn: Option<TurnArg>,
 }
 
-/// The long help of `--set` before the names.
-const SET_HELP: &str = "Override a physics model parameter without editing the URDF, \
-    NAME=VALUE; repeatable (`--body physics` only). Names:";
-
 pub fn run(a: WalkArgs) -> Result<()> {
     // A flag that does not apply to the body chosen is refused rather than ignored: the
     // user would otherwise believe it took effect.
     let body = match a.body {
         BodyArg::Boat => {
-            if !a.set.is_empty() || a.physics.is_some() {
+            if !a.robot.set.is_empty() || a.robot.physics.is_some() {
                 bail!("--set and --physics configure the physics model; not with --body boat");
             }
             WalkBody::Boat {
@@ -87,13 +74,10 @@ pub fn run(a: WalkArgs) -> Result<()> {
             if a.turn.is_some() {
                 bail!("--turn configures the boat; use it with --body boat");
             }
-            WalkBody::Physics {
-                set: &a.set,
-                physics: a.physics.as_deref(),
-            }
+            WalkBody::Physics
         }
     };
-    let csv = walk::walk_csv(&a.commands, a.urdf.as_deref(), &body)?;
+    let csv = walk::walk_csv(&a.commands, &a.robot.load()?, body)?;
     say!("{}", csv.trim_end());
     Ok(())
 }

@@ -1,4 +1,5 @@
-//! The robot gaitlab ships: `models/oct1b.urdf`, embedded so that every command runs
+//! The robot gaitlab ships: `models/oct1b.urdf` (the file is this crate's
+//! `models/oct1b.urdf`; the workspace's `models/` links to it), embedded so that every command runs
 //! without setup, and the choice every command makes between a given URDF file and it.
 
 use std::path::Path;
@@ -7,7 +8,7 @@ use crate::robot::RobotSpec;
 use crate::urdf::{robot_from_file, robot_from_str, UrdfError};
 
 /// The URDF file shipped with gaitlab, embedded so that every command runs without setup.
-pub const OCT1B_URDF: &str = include_str!("../../../models/oct1b.urdf");
+pub const OCT1B_URDF: &str = include_str!("../models/oct1b.urdf");
 
 /// How outputs name the embedded robot description (instead of a path).
 pub const EMBEDDED_URDF_LABEL: &str = "models/oct1b.urdf (embedded)";

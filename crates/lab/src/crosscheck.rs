@@ -17,14 +17,12 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use crate::files::{self, FileError, PlotWriteError};
-use crate::inputs::{self, InputError};
 use crate::outputs::{write_csv, write_json, OutputError};
 use gaitlab_core::action::{Command, N_COMMANDS, N_LEGS};
 use gaitlab_core::body::{Body, Pose};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::stability::{command_margin, is_stable};
-use gaitlab_core::urdf::UrdfError;
-use gaitlab_physics::overrides::{OverrideError, Overrides};
+use gaitlab_physics::overrides::Overrides;
 use gaitlab_physics::{PhysicsError, PhysicsModel, PhysicsParams};
 use rayon::prelude::*;
 
@@ -563,19 +561,15 @@ impl CrossCheck {
 /// judges on the same robot, the report written to a directory.
 #[derive(Clone, Copy, Debug)]
 pub struct CrossCheckRequest<'a> {
-    /// Robot description; `None`: the embedded OCT1-b.
-    pub urdf: Option<&'a Path>,
+    /// The robot, the overrides and the physics parameters: the robot's overrides apply
+    /// to both judges, friction and gains to physics only.
+    pub robot: PhysicsSpec<'a>,
     /// The boat model's threshold (m); must be finite.
     pub min_margin: f64,
     /// Commands in the sample, 1 to 65 536, drawn by [`sample_commands`] from `seed`.
     pub samples: usize,
     pub seed: u64,
     pub placement: Placement,
-    /// Model parameter overrides, `NAME=VALUE` ([`Overrides::parse`]): the robot's apply
-    /// to both judges, friction and gains to physics only.
-    pub set: &'a [String],
-    /// TOML file of physics parameters ([`inputs::load_physics`]); `None`: built-in.
-    pub physics_params: Option<&'a Path>,
     /// Output directory; `None`: `results/stability`.
     pub out: Option<&'a Path>,
 }
@@ -604,12 +598,6 @@ pub enum CrossCheckError {
     #[error("--samples must be between 1 and 65536, got {0}")]
     Samples(usize),
     #[error(transparent)]
-    Override(#[from] OverrideError),
-    #[error(transparent)]
-    Urdf(#[from] UrdfError),
-    #[error(transparent)]
-    Input(#[from] InputError),
-    #[error(transparent)]
     Physics(#[from] PhysicsError),
     #[error(transparent)]
     File(#[from] FileError),
@@ -634,15 +622,7 @@ pub fn run_and_write(
     if r.samples == 0 || r.samples > N_COMMANDS {
         return Err(CrossCheckError::Samples(r.samples));
     }
-    let overrides = Overrides::parse(r.set)?;
-    let (xml, label) = gaitlab_core::oct1b::urdf_text_or_embedded(r.urdf)?;
-    let physics = inputs::load_physics(r.physics_params)?;
-    let target = PhysicsSpec {
-        urdf_xml: &xml,
-        urdf_label: &label,
-        overrides: &overrides,
-        physics: &physics,
-    };
+    let target = r.robot;
     // Both judges see the same (overridden) robot.
     let (robot, _) = target.robot_and_model()?;
     let make = || target.model();
@@ -660,9 +640,9 @@ pub fn run_and_write(
         .out
         .map_or_else(|| Path::new("results").join("stability"), Path::to_path_buf);
     let report = Report {
-        urdf: &label,
-        overrides: &overrides,
-        physics: &physics,
+        urdf: target.urdf_label,
+        overrides: target.overrides,
+        physics: target.physics,
         check: &check,
     };
     write_report(&dir, &report, &rows, r.seed)?;

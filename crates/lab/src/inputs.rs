@@ -9,7 +9,7 @@ use crate::files::{self, FileError};
 use crate::ruleset::{RuleSetError, RuleSetFile};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::urdf::UrdfError;
-use gaitlab_physics::PhysicsParams;
+use gaitlab_physics::{OverrideError, Overrides, PhysicsInputs, PhysicsParams};
 
 /// Why an input file could not be used.
 #[derive(Debug, thiserror::Error)]
@@ -23,6 +23,10 @@ pub enum InputError {
     NotUtf8 { path: PathBuf },
     #[error(transparent)]
     RuleSet(#[from] RuleSetError),
+    #[error(transparent)]
+    Override(#[from] OverrideError),
+    #[error(transparent)]
+    Urdf(#[from] UrdfError),
     /// The URDF a rule set was learned with (its field `urdf`) cannot be read. Boxed:
     /// a URDF error is large, and this error travels through every input's `Result`.
     #[error("{}: field `urdf`", .rules.display())]
@@ -56,6 +60,36 @@ pub fn load_physics(path: Option<&Path>) -> Result<PhysicsParams, InputError> {
         message,
     })?;
     Ok(params)
+}
+
+/// The physics model's inputs as the flags `--set`, `--physics FILE` and `--urdf FILE`
+/// give them, read and checked in that order: the overrides, the physics parameters
+/// (the built-in ones without a file), and the URDF text with its label (`urdf`, or
+/// `default_urdf` when `None`: the embedded OCT1-b, or the rule set's recorded one).
+/// The one place every command builds its physics recipe from.
+pub fn load_physics_inputs(
+    set: &[String],
+    physics: Option<&Path>,
+    urdf: Option<&Path>,
+    default_urdf: impl FnOnce() -> Result<(String, String), InputError>,
+) -> Result<PhysicsInputs, InputError> {
+    let overrides = Overrides::parse(set)?;
+    let physics = load_physics(physics)?;
+    let (urdf_xml, urdf_label) = match urdf {
+        Some(p) => gaitlab_core::oct1b::urdf_text_or_embedded(Some(p))?,
+        None => default_urdf()?,
+    };
+    Ok(PhysicsInputs {
+        urdf_xml,
+        urdf_label,
+        overrides,
+        physics,
+    })
+}
+
+/// The embedded OCT1-b's text and label: [`load_physics_inputs`]'s usual default.
+pub fn embedded_urdf() -> Result<(String, String), InputError> {
+    Ok(gaitlab_core::oct1b::urdf_text_or_embedded(None)?)
 }
 
 /// A rule set file: its exact bytes (vetting and deployment hash them) and its contents.
@@ -151,5 +185,31 @@ mod tests {
             "{e}"
         );
         assert_eq!(e.matches("os error 2").count(), 1, "{e}");
+    }
+
+    #[test]
+    fn physics_inputs_are_read_in_flag_order_with_the_default_urdf_last() {
+        let dir = tempfile::tempdir().unwrap();
+        let never = || -> Result<(String, String), InputError> { panic!("not needed") };
+        // --set first: a bad override is named before the other inputs are read.
+        let missing = dir.path().join("none.toml");
+        let e = load_physics_inputs(&["frction=1".into()], Some(&missing), None, never)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("frction"), "{e}");
+        // Then --physics.
+        let e = load_physics_inputs(&[], Some(&missing), None, never)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("none.toml"), "{e}");
+        // Then the URDF: the file given, else the default.
+        let urdf = dir.path().join("r.urdf");
+        std::fs::write(&urdf, gaitlab_core::oct1b::OCT1B_URDF).unwrap();
+        let given = load_physics_inputs(&["kp=2".into()], None, Some(&urdf), never).unwrap();
+        assert_eq!(given.urdf_label, urdf.display().to_string());
+        assert_eq!(given.overrides, Overrides::parse(&["kp=2"]).unwrap());
+        assert_eq!(given.physics, PhysicsParams::default());
+        let default = load_physics_inputs(&[], None, None, embedded_urdf).unwrap();
+        assert_eq!(default.urdf_label, gaitlab_core::oct1b::EMBEDDED_URDF_LABEL);
     }
 }

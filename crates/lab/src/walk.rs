@@ -2,36 +2,30 @@
 //! (`gaitlab walk`): one row per step with the pose, stability and what the body measured.
 //! The result is CSV text for the caller to print; nothing is written to a file.
 
-use gaitlab_physics::PhysicsSpec;
 use std::path::Path;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::gait_file::{read_commands, GaitFileError};
-use crate::inputs::{self, InputError};
 use gaitlab_boat::{BoatModel, BoatParams, TurnConvention};
 use gaitlab_core::action::{Command, N_LEGS};
 use gaitlab_core::body::{Body, Observation, Pose};
 use gaitlab_core::urdf::UrdfError;
-use gaitlab_physics::{OverrideError, Overrides, PhysicsError, PhysicsModel};
+use gaitlab_physics::{PhysicsError, PhysicsInputs, PhysicsModel};
 
 /// The header of [`to_csv`]'s text.
 pub const HEADER: &str =
     "step,command,stable,fell,x,y,theta,roll,pitch,height,feet,margin,duration";
 
-/// The body a walk runs on, with what configures it.
+/// The body a walk runs on.
 #[derive(Clone, Copy, Debug)]
-pub enum WalkBody<'a> {
+pub enum WalkBody {
     /// The boat model with default parameters but the turning sign, as `gaitlab boat`
-    /// runs it (no noise: the default boat has none).
+    /// runs it (no noise: the default boat has none), on the robot of the inputs' URDF.
     Boat { turn: TurnConvention },
-    /// The physics model with `--set NAME=VALUE` items and an optional TOML file of
-    /// physics parameters, as `gaitlab vet` builds it.
-    Physics {
-        set: &'a [String],
-        physics: Option<&'a Path>,
-    },
+    /// The physics model of the inputs, as `gaitlab vet` builds it.
+    Physics,
 }
 
 /// Why a walk could not be run.
@@ -39,10 +33,6 @@ pub enum WalkBody<'a> {
 pub enum WalkError {
     #[error(transparent)]
     Commands(#[from] GaitFileError),
-    #[error(transparent)]
-    Override(#[from] OverrideError),
-    #[error(transparent)]
-    Input(#[from] InputError),
     #[error(transparent)]
     Urdf(#[from] UrdfError),
     #[error(transparent)]
@@ -84,20 +74,20 @@ pub struct WalkRow {
 }
 
 /// Walk the commands of the file at `commands` (its first command is the starting
-/// configuration) open loop on `body`, built from the robot at `urdf` (the embedded
-/// OCT1-b when `None`). Every input is checked before the first step.
+/// configuration) open loop on `body`, built from `robot` (the boat takes only its
+/// URDF). Every input is checked before the first step.
 pub fn walk(
     commands: &Path,
-    urdf: Option<&Path>,
-    body: &WalkBody,
+    robot: &PhysicsInputs,
+    body: WalkBody,
 ) -> Result<Vec<WalkRow>, WalkError> {
     let cmds: Vec<Command> = read_commands(commands)?
         .into_iter()
         .map(|(_, c)| c)
         .collect();
-    match *body {
+    match body {
         WalkBody::Boat { turn } => {
-            let robot = gaitlab_core::oct1b::robot_or_embedded(urdf)?.0;
+            let robot = gaitlab_core::urdf::robot_from_str(&robot.urdf_xml, &robot.urdf_label)?;
             let params = BoatParams {
                 turn,
                 ..BoatParams::default()
@@ -105,17 +95,8 @@ pub fn walk(
             let mut boat = BoatModel::new(robot, params);
             run(&mut boat, &cmds, |_, _| Extra::default())
         }
-        WalkBody::Physics { set, physics } => {
-            let overrides = Overrides::parse(set)?;
-            let physics = inputs::load_physics(physics)?;
-            let (xml, label) = gaitlab_core::oct1b::urdf_text_or_embedded(urdf)?;
-            let target = PhysicsSpec {
-                urdf_xml: &xml,
-                urdf_label: &label,
-                overrides: &overrides,
-                physics: &physics,
-            };
-            let mut model = target.model()?;
+        WalkBody::Physics => {
+            let mut model = robot.spec().model()?;
             run(&mut model, &cmds, |m: &PhysicsModel, step| {
                 // After a reset `last_outcome` is empty: row 0 reports the start itself.
                 let (fell, duration) = if step == 0 {
@@ -137,10 +118,10 @@ pub fn walk(
 /// [`walk`], as CSV text (see [`to_csv`]).
 pub fn walk_csv(
     commands: &Path,
-    urdf: Option<&Path>,
-    body: &WalkBody,
+    robot: &PhysicsInputs,
+    body: WalkBody,
 ) -> Result<String, WalkError> {
-    Ok(to_csv(&walk(commands, urdf, body)?))
+    Ok(to_csv(&walk(commands, robot, body)?))
 }
 
 /// What a body tells beyond its [`Observation`].
@@ -237,15 +218,19 @@ mod tests {
         p
     }
 
-    const BOAT: WalkBody<'static> = WalkBody::Boat {
+    const BOAT: WalkBody = WalkBody::Boat {
         turn: TurnConvention::Physical,
     };
+
+    fn oct1b() -> PhysicsInputs {
+        crate::inputs::load_physics_inputs(&[], None, None, crate::inputs::embedded_urdf).unwrap()
+    }
 
     #[test]
     fn example_1_on_the_boat_moves_8_cm_and_leaves_physics_fields_empty() {
         let dir = tempfile::tempdir().unwrap();
         let p = file(dir.path(), "11111111\n22222222\n");
-        let rows = walk(&p, None, &BOAT).unwrap();
+        let rows = walk(&p, &oct1b(), BOAT).unwrap();
         assert_eq!(rows.len(), 2);
         assert_eq!(rows[0].pose, Pose::default());
         assert!((rows[1].pose.x - 0.08).abs() < 1e-12, "{:?}", rows[1]);
@@ -270,7 +255,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         // Every leg lifted: no support at all.
         let p = file(dir.path(), "11111111\n22222222\n33333333\n");
-        let rows = walk(&p, None, &BOAT).unwrap();
+        let rows = walk(&p, &oct1b(), BOAT).unwrap();
         let fall = &rows[2];
         assert!(!fall.stable);
         assert_eq!(fall.fell, None);
@@ -282,11 +267,7 @@ mod tests {
     fn example_1_on_physics_walks_forward_and_reports_every_field() {
         let dir = tempfile::tempdir().unwrap();
         let p = file(dir.path(), "11111111\n22222222\n");
-        let body = WalkBody::Physics {
-            set: &[],
-            physics: None,
-        };
-        let rows = walk(&p, None, &body).unwrap();
+        let rows = walk(&p, &oct1b(), WalkBody::Physics).unwrap();
         let (start, end) = (&rows[0], &rows[1]);
         assert!(start.stable && end.stable, "{rows:?}");
         assert_eq!(end.fell, Some(false));
@@ -301,27 +282,12 @@ mod tests {
     }
 
     #[test]
-    fn bad_physics_inputs_are_refused_before_any_step() {
+    fn a_bad_command_file_is_named_with_its_line_whichever_the_body() {
         let dir = tempfile::tempdir().unwrap();
-        let p = file(dir.path(), "11111111\n");
-        let set = ["frction=0.5".to_string()];
-        let body = WalkBody::Physics {
-            set: &set,
-            physics: None,
-        };
-        let e = walk(&p, None, &body).unwrap_err().to_string();
-        assert!(e.contains("frction"), "{e}");
-        let toml = dir.path().join("p.toml");
-        std::fs::write(&toml, "time_step = 0.01\n").unwrap();
-        let body = WalkBody::Physics {
-            set: &[],
-            physics: Some(&toml),
-        };
-        let e = walk(&p, None, &body).unwrap_err().to_string();
-        assert!(e.contains("p.toml") && e.contains("time_step"), "{e}");
-        // A bad command file is named with its line whichever the body.
         let bad = file(dir.path(), "11111111\n1111111\n");
-        let e = walk(&bad, None, &BOAT).unwrap_err().to_string();
-        assert!(e.contains(&format!("{}:2", bad.display())), "{e}");
+        for body in [BOAT, WalkBody::Physics] {
+            let e = walk(&bad, &oct1b(), body).unwrap_err().to_string();
+            assert!(e.contains(&format!("{}:2", bad.display())), "{e}");
+        }
     }
 }

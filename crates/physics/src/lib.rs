@@ -24,5 +24,5 @@ pub use error::PhysicsError;
 pub use model::{CommandOutcome, PhysicsModel};
 pub use overrides::{OverrideError, Overrides};
 pub use params::{JointModel, PhysicsParams};
-pub use spec::PhysicsSpec;
+pub use spec::{PhysicsInputs, PhysicsSpec};
 pub use trace::{Frame, LinkGeometry, LinkPose, PlacedShape, Shape};

@@ -52,6 +52,29 @@ impl<'a> PhysicsSpec<'a> {
     }
 }
 
+/// What a [`PhysicsSpec`] borrows, owned: the URDF text and its label, the overrides and
+/// the physics parameters as read once from the user's files (the lab's
+/// `inputs::load_physics_inputs`).
+#[derive(Clone, Debug)]
+pub struct PhysicsInputs {
+    pub urdf_xml: String,
+    pub urdf_label: String,
+    pub overrides: Overrides,
+    pub physics: PhysicsParams,
+}
+
+impl PhysicsInputs {
+    /// The recipe these inputs make.
+    pub fn spec(&self) -> PhysicsSpec<'_> {
+        PhysicsSpec {
+            urdf_xml: &self.urdf_xml,
+            urdf_label: &self.urdf_label,
+            overrides: &self.overrides,
+            physics: &self.physics,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -43,7 +43,7 @@ use gaitlab_core::robot::{RevoluteJoint, RobotSpec};
 pub const TICKS_PER_REV: u32 = x_series::MAX_POSITION_TICKS + 1;
 
 /// The shipped hardware map of OCT1-b, `models/oct1b.hardware.toml`.
-pub const OCT1B_HARDWARE: &str = include_str!("../../../models/oct1b.hardware.toml");
+pub const OCT1B_HARDWARE: &str = include_str!("../models/oct1b.hardware.toml");
 /// The label of the shipped map in outputs and errors.
 pub const EMBEDDED_HARDWARE_LABEL: &str = "models/oct1b.hardware.toml (embedded)";
 /// Degrees per tick: 360/4096 = 0.087890625 (the e-Manual's "0.088°").

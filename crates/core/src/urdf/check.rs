@@ -219,7 +219,7 @@ impl Model<'_> {
 mod tests {
     use crate::urdf::robot_spec;
 
-    const OCT1B: &str = include_str!("../../../../models/oct1b.urdf");
+    const OCT1B: &str = crate::oct1b::OCT1B_URDF;
 
     #[test]
     fn inertia_must_be_positive_definite_and_triangular() {

@@ -104,7 +104,7 @@ mod tests {
     use crate::action::Leg;
     use crate::urdf::{robot_from_str, robot_spec};
 
-    const OCT1B: &str = include_str!("../../../../models/oct1b.urdf");
+    const OCT1B: &str = crate::oct1b::OCT1B_URDF;
 
     fn close(a: &Vector3<f64>, b: &Vector3<f64>) -> bool {
         (a - b).norm() < 1e-12

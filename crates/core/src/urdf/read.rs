@@ -73,7 +73,7 @@ impl TryFrom<&urdf_rs::Robot> for RobotSpec {
 mod tests {
     use super::*;
 
-    const OCT1B: &str = include_str!("../../../../models/oct1b.urdf");
+    const OCT1B: &str = crate::oct1b::OCT1B_URDF;
 
     #[test]
     fn try_from_labels_errors_with_the_robot_name() {
