@@ -42,7 +42,7 @@ use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_experiment::{learn_all, ExperimentFile};
 use gaitlab_lab::learning::LearningRun;
-use gaitlab_lab::ruleset::RuleSetFile;
+use gaitlab_lab::ruleset::{RuleSetFile, RuleSetText};
 use gaitlab_lab::vetting::{vet, VetSettings, Vetting};
 use gaitlab_lcs::episode::Mode;
 use gaitlab_physics::{PhysicsModel, PhysicsParams};
@@ -130,17 +130,16 @@ fn physics(c: &mut Criterion) {
 }
 
 /// A learned rule set as `gaitlab experiment` writes it: the file and its JSON text.
-fn rule_set(run: &LearningRun) -> (RuleSetFile, String) {
-    let file = RuleSetFile::from_run(run, EMBEDDED_URDF_LABEL);
-    let text = file.to_json().expect("the rule set encodes");
-    (file, text)
+fn rule_set(run: &LearningRun) -> RuleSetText {
+    RuleSetText::encode(RuleSetFile::from_run(run, EMBEDDED_URDF_LABEL))
+        .expect("the rule set encodes")
 }
 
-fn vet_one(rules: &(RuleSetFile, String), target: &PhysicsSpec, s: &VetSettings) -> Vetting {
+fn vet_one(rules: &RuleSetText, target: &PhysicsSpec, s: &VetSettings) -> Vetting {
     vet(
-        &rules.0,
-        rules.1.as_bytes(),
-        &format!("seed-{}/rules.json", rules.0.seed),
+        &rules.file,
+        rules.text.as_bytes(),
+        &format!("seed-{}/rules.json", rules.file.seed),
         target,
         s,
         &|| {},
@@ -157,7 +156,7 @@ fn vetting(c: &mut Criterion) {
     assert!(exp.urdf.is_none(), "the embedded URDF");
     let robot = RobotSpec::oct1b();
     let target = PhysicsSpec::embedded(&exp.set, &exp.physics);
-    let rule_sets: Vec<(RuleSetFile, String)> = learn_all(&exp, &robot, &target, &|| {})
+    let rule_sets: Vec<RuleSetText> = learn_all(&exp, &robot, &target, &|| {})
         .expect("learns")
         .iter()
         .map(rule_set)
@@ -175,7 +174,7 @@ fn vetting(c: &mut Criterion) {
 
     // The first rule set whose trial runs the full 500 commands in both modes, with the
     // wall time of that one run of each (printed, outside the measured loops).
-    let timed = |rs: &(RuleSetFile, String), s: &VetSettings| {
+    let timed = |rs: &RuleSetText, s: &VetSettings| {
         let t = Instant::now();
         let trial = vet_one(rs, &target, s).report.trials.remove(0);
         (trial, t.elapsed().as_secs_f64())
@@ -199,7 +198,7 @@ fn vetting(c: &mut Criterion) {
         eprintln!(
             "{name}: seed {}, {} commands, {:.2} s simulated, {} falls ({} tipped); \
              one run {wall:.2} s wall",
-            chosen.0.seed, t.steps, t.simulated_time_s, t.falls, t.tipped
+            chosen.file.seed, t.steps, t.simulated_time_s, t.falls, t.tipped
         );
     }
 

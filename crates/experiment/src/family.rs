@@ -14,6 +14,7 @@ use crate::transfer::{tick_read_back, Transfer};
 use gaitlab_lab::family::Family;
 use gaitlab_lab::files::{self};
 use gaitlab_lab::outputs::{self};
+use gaitlab_lab::ruleset::RuleSetText;
 use gaitlab_lab::units;
 use gaitlab_lab::vetting::{self, VetSettings};
 use gaitlab_physics::overrides::{self, Overrides};
@@ -77,7 +78,7 @@ fn vet_family(
     let all: Vec<_> = rules.iter().collect();
     let names: Vec<(String, u64)> = rules
         .iter()
-        .map(|(f, _)| (format!("seed-{}.vetting.json", f.seed), f.seed))
+        .map(|r| (format!("seed-{}.vetting.json", r.file.seed), r.file.seed))
         .collect();
     let dir = |j: usize| family_dir(u.out, j + 1);
     // The family's units follow the sweep's in the part's numbering.
@@ -115,7 +116,7 @@ fn vet_family(
     let vetted: Vec<_> = pairs
         .par_iter()
         .map(|&(j, i): &(usize, usize)| {
-            let (file, text) = &rules[i];
+            let RuleSetText { file, text } = &rules[i];
             let v = vetting::vet(
                 file,
                 text.as_bytes(),

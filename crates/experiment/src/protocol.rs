@@ -25,7 +25,7 @@ use gaitlab_lab::grounding::{ground, Round};
 use gaitlab_lab::learning::{fine_tune, learn, learn_on, LearnOn, LearningRun};
 use gaitlab_lab::outputs::{self, OutputError};
 use gaitlab_lab::provenance::{sha256_hex, Hashed};
-use gaitlab_lab::ruleset::RuleSetFile;
+use gaitlab_lab::ruleset::RuleSetText;
 use gaitlab_lab::units;
 use gaitlab_lab::vetting::{self};
 use gaitlab_plot::{self as plot, Trajectory};
@@ -164,21 +164,21 @@ pub fn run_part(
         .collect();
     let learning_s = started.elapsed().as_secs_f64();
     let mut summaries = Vec::new();
-    let mut seed_rules: Vec<Option<(RuleSetFile, String)>> = Vec::new();
+    let mut seed_rules: Vec<Option<RuleSetText>> = Vec::new();
     let mut trajs: Vec<Trajectory> = Vec::new();
     for l in learned {
         match l? {
             Some(l) => {
-                summaries.push(l.file.summary.clone());
+                summaries.push(l.rules.file.summary.clone());
                 trajs.push(l.trajectory);
-                seed_rules.push(Some((l.file, l.text)));
+                seed_rules.push(Some(l.rules));
             }
             None => seed_rules.push(None),
         }
     }
     // Every rule set of the run, if every seed is learned (the sweep and the family
     // vet them all).
-    let rule_sets: Option<Vec<(RuleSetFile, String)>> = seed_rules.iter().cloned().collect();
+    let rule_sets: Option<Vec<RuleSetText>> = seed_rules.iter().cloned().collect();
 
     let mut transfers = Vec::new();
     let mut sweep = Vec::new();
@@ -290,7 +290,7 @@ fn all_seeds_units(exp: &ExperimentFile, out: &Path) -> Vec<std::path::PathBuf> 
 pub(crate) struct Units<'a> {
     pub exp: &'a ExperimentFile,
     pub key: &'a str,
-    pub rule_sets: &'a [(RuleSetFile, String)],
+    pub rule_sets: &'a [RuleSetText],
     pub out: &'a Path,
     pub part: &'a Part,
 }
@@ -298,17 +298,17 @@ pub(crate) struct Units<'a> {
 impl Units<'_> {
     /// The inputs hash of a vetting unit: its kind and parameters, the experiment and
     /// the rule sets it vets.
-    pub(crate) fn hash(&self, what: &str, rules: &[&(RuleSetFile, String)]) -> String {
+    pub(crate) fn hash(&self, what: &str, rules: &[&RuleSetText]) -> String {
         vetting_hash(self.key, what, rules)
     }
 }
 
 /// The inputs hash of a vetting unit: its kind and parameters, the experiment and the
 /// rule sets it vets.
-fn vetting_hash(key: &str, what: &str, rules: &[&(RuleSetFile, String)]) -> String {
+fn vetting_hash(key: &str, what: &str, rules: &[&RuleSetText]) -> String {
     let shas: Vec<String> = rules
         .iter()
-        .map(|(_, text)| gaitlab_lab::provenance::sha256_hex(text.as_bytes()))
+        .map(|r| gaitlab_lab::provenance::sha256_hex(r.text.as_bytes()))
         .collect();
     let mut parts: Vec<&[u8]> = vec![what.as_bytes(), key.as_bytes()];
     parts.extend(shas.iter().map(|s| s.as_bytes()));
@@ -383,7 +383,7 @@ impl LearningUnit<'_> {
             .write(&dir.join("corrections.json"))
             .map_err(OutputError::from)?;
         }
-        let text = file.to_json().map_err(|e| {
+        let rules = RuleSetText::encode(file).map_err(|e| {
             OutputError::from(gaitlab_lab::ruleset::RuleSetError::Encode {
                 path: dir.join("rules.json"),
                 message: e.to_string(),
@@ -395,11 +395,7 @@ impl LearningUnit<'_> {
         // trial's.
         trajectory.falls = falls(run.steps.iter().filter(|s| s.episode == exp.episodes));
         units::mark(&dir, &format!("learning, seed {seed}"), &hash)?;
-        Ok(LearnedUnit {
-            file,
-            text,
-            trajectory,
-        })
+        Ok(LearnedUnit { rules, trajectory })
     }
 }
 
@@ -410,7 +406,7 @@ impl LearningUnit<'_> {
 fn vet_nominal(
     exp: &ExperimentFile,
     key: &str,
-    seed_rules: &[Option<(RuleSetFile, String)>],
+    seed_rules: &[Option<RuleSetText>],
     out: &Path,
     part: &Part,
     target: &PhysicsSpec,

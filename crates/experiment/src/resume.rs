@@ -14,7 +14,7 @@ use crate::file::{ExperimentError, ExperimentFile};
 use crate::transfer::Transfer;
 use gaitlab_core::history::{falls, path, StepRecord};
 use gaitlab_lab::files::{self, FileError};
-use gaitlab_lab::ruleset::RuleSetFile;
+use gaitlab_lab::ruleset::RuleSetText;
 use gaitlab_lab::units;
 use gaitlab_lab::vetting::VetReport;
 use gaitlab_plot::Trajectory;
@@ -159,17 +159,17 @@ pub fn prepare(out: &Path, exp: &ExperimentFile, entry: Entry) -> Result<(), Exp
 /// A complete learning unit read back: the rule set as written (the summary is in it)
 /// and the last boat episode's trajectory (for `trajectories.svg`).
 pub(crate) struct LearnedUnit {
-    pub file: RuleSetFile,
-    pub text: String,
+    pub rules: RuleSetText,
     pub trajectory: Trajectory,
 }
 
 /// Read a complete learning unit from `dir`; `None` if its files do not read back (the
 /// unit is then redone).
 pub(crate) fn load_learned(dir: &Path, episode: usize) -> Option<LearnedUnit> {
-    let rules = dir.join("rules.json");
-    let text = files::read_to_string(&rules).ok()?;
-    let file = RuleSetFile::from_json(&text, &rules).ok()?;
+    let rules_path = dir.join("rules.json");
+    let text = files::read_to_string(&rules_path).ok()?;
+    let rules = RuleSetText::parse(text, &rules_path).ok()?;
+    let file = &rules.file;
     let mut reader = csv::Reader::from_path(dir.join("steps.csv")).ok()?;
     let mut steps = Vec::new();
     for row in reader.deserialize::<StepRecord>() {
@@ -183,11 +183,7 @@ pub(crate) fn load_learned(dir: &Path, episode: usize) -> Option<LearnedUnit> {
         points: path(file.params.task.start_pose(), &steps),
         falls: falls(&steps),
     };
-    Some(LearnedUnit {
-        file,
-        text,
-        trajectory,
-    })
+    Some(LearnedUnit { rules, trajectory })
 }
 
 /// Read the vetting reports `names` of a complete unit in `dir`, as transfers of `seeds`.

@@ -70,7 +70,7 @@ pub(crate) fn run_sweep(
         let names: Vec<(String, u64)> = u
             .rule_sets
             .iter()
-            .map(|(f, _)| (format!("seed-{}.vetting.json", f.seed), f.seed))
+            .map(|r| (format!("seed-{}.vetting.json", r.file.seed), r.file.seed))
             .collect();
         let all: Vec<_> = u.rule_sets.iter().collect();
         let hash = u.hash(&format!("sweep {label} {:?}", value.to_bits()), &all);

@@ -1,7 +1,7 @@
 //! One rule set's transfer (its vetting) and the statistics the tables take over trials.
 
 use crate::file::ExperimentFile;
-use gaitlab_lab::ruleset::RuleSetFile;
+use gaitlab_lab::ruleset::RuleSetText;
 use gaitlab_lab::vetting::{self, TrialReport, VetError, VetReport, Vetting};
 use gaitlab_physics::PhysicsSpec;
 use rayon::prelude::*;
@@ -54,7 +54,7 @@ pub(crate) fn tick_read_back(
 /// Vet one learned rule set (its JSON text as written) on `target`.
 pub(crate) fn vet_one(
     exp: &ExperimentFile,
-    (file, text): &(RuleSetFile, String),
+    RuleSetText { file, text }: &RuleSetText,
     target: &PhysicsSpec,
     on_command: &(dyn Fn() + Sync),
 ) -> Result<Vetting, VetError> {
@@ -73,7 +73,7 @@ pub(crate) fn vet_one(
 /// cost memory for nothing; docs/replay.md).
 pub(crate) fn vet_all(
     exp: &ExperimentFile,
-    rules: &[(RuleSetFile, String)],
+    rules: &[RuleSetText],
     target: &PhysicsSpec,
     on_command: &(dyn Fn() + Sync),
 ) -> Result<Vec<Vetting>, VetError> {
@@ -87,12 +87,12 @@ pub(crate) fn vet_all(
     vetted.into_iter().collect()
 }
 
-pub(crate) fn to_transfers(vetted: Vec<Vetting>, rules: &[(RuleSetFile, String)]) -> Vec<Transfer> {
+pub(crate) fn to_transfers(vetted: Vec<Vetting>, rules: &[RuleSetText]) -> Vec<Transfer> {
     vetted
         .into_iter()
         .zip(rules)
-        .map(|(v, (file, _))| Transfer {
-            seed: file.seed,
+        .map(|(v, r)| Transfer {
+            seed: r.file.seed,
             report: v.report,
         })
         .collect()

@@ -45,6 +45,29 @@ pub struct RuleSetFile {
     pub rules: Vec<Rule>,
 }
 
+/// A rule set with the exact text it was read from or encoded to. Both travel together
+/// because provenance hashes the text's bytes (vetting reports, unit hashes): re-encoding
+/// the parsed file would not be guaranteed to give the same bytes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RuleSetText {
+    pub file: RuleSetFile,
+    pub text: String,
+}
+
+impl RuleSetText {
+    /// Parse and validate `text` ([`RuleSetFile::from_json`]); `path` names it in errors.
+    pub fn parse(text: String, path: &Path) -> Result<Self, RuleSetError> {
+        let file = RuleSetFile::from_json(&text, path)?;
+        Ok(Self { file, text })
+    }
+
+    /// `file` with its JSON as [`RuleSetFile::to_json`] writes it.
+    pub fn encode(file: RuleSetFile) -> Result<Self, serde_json::Error> {
+        let text = file.to_json()?;
+        Ok(Self { file, text })
+    }
+}
+
 /// Why a rule set file could not be used.
 #[derive(Debug, thiserror::Error)]
 pub enum RuleSetError {

@@ -118,7 +118,7 @@ fn a_move_is_measured_in_the_frame_it_started_in() {
 
 #[test]
 fn the_cycle_screen_walks_the_boats_gait_on_both_bodies() {
-    let (file, _) = common::learned(5, 30, 200);
+    let file = common::learned(5, 30, 200).file;
     let (o, p) = (Overrides::default(), PhysicsParams::default());
     let s = screen(&file, &target(&o, &p), 5).unwrap();
     let commands = boat_commands(file.system().unwrap(), &file.params, &RobotSpec::oct1b(), 5);

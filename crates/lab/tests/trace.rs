@@ -9,7 +9,7 @@ use common::{learned, vet_with};
 
 use gaitlab_core::oct1b::OCT1B_URDF;
 use gaitlab_lab::provenance::sha256_hex;
-use gaitlab_lab::ruleset::RuleSetFile;
+use gaitlab_lab::ruleset::{RuleSetFile, RuleSetText};
 use gaitlab_lab::vetting::trace::{read_traces, write_replay};
 use gaitlab_lab::vetting::{write_vetting, VetSettings, Vetting, TRACE_SCHEMA};
 use gaitlab_lcs::episode::Mode;
@@ -38,7 +38,7 @@ fn listing(dir: &std::path::Path) -> Vec<String> {
 
 #[test]
 fn traces_are_written_only_with_replay_and_change_no_other_file() {
-    let (file, text) = learned(4, 20, 30);
+    let RuleSetText { file, text } = learned(4, 20, 30);
     let task = &file.params.task;
     let (plain_dir, replay_dir) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     let plain = vetted(&file, &text, false);
@@ -63,7 +63,7 @@ fn traces_are_written_only_with_replay_and_change_no_other_file() {
 
 #[test]
 fn a_trace_has_the_documented_fields_and_the_same_bytes_every_run() {
-    let (file, text) = learned(4, 20, 30);
+    let RuleSetText { file, text } = learned(4, 20, 30);
     let task = &file.params.task;
     let v = vetted(&file, &text, true);
     let json = gaitlab_lab::vetting::trace::trace_json(&v, &v.traces[0], task);
@@ -150,7 +150,7 @@ fn a_trace_has_the_documented_fields_and_the_same_bytes_every_run() {
 
 #[test]
 fn read_traces_finds_them_from_a_directory_a_report_or_a_trace_and_names_what_is_missing() {
-    let (file, text) = learned(4, 20, 30);
+    let RuleSetText { file, text } = learned(4, 20, 30);
     let dir = tempfile::tempdir().unwrap();
     let v = vetted(&file, &text, true);
     write_vetting(dir.path(), &v, &file.params.task).unwrap();

@@ -7,6 +7,7 @@ use gaitlab_physics::PhysicsSpec;
 
 use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
 use gaitlab_lab::provenance::sha256_hex;
+use gaitlab_lab::ruleset::RuleSetText;
 use gaitlab_lab::vetting::{vet, write_vetting, VetReport, VetSettings, SCHEMA};
 use gaitlab_lcs::episode::Mode;
 use gaitlab_physics::Overrides;
@@ -23,7 +24,7 @@ fn settings(trials: usize, mode: Mode) -> VetSettings {
 
 #[test]
 fn report_hashes_the_exact_inputs_and_states_its_rule() {
-    let (file, text) = learned(5, 30, 150);
+    let RuleSetText { file, text } = learned(5, 30, 150);
     let v = vet_with(
         &file,
         &text,
@@ -71,7 +72,7 @@ fn report_hashes_the_exact_inputs_and_states_its_rule() {
 
 #[test]
 fn same_inputs_give_a_byte_identical_report_and_step_log() {
-    let (file, text) = learned(2, 20, 60);
+    let RuleSetText { file, text } = learned(2, 20, 60);
     let s = settings(2, Mode::Learning);
     let a = vet_with(&file, &text, &Overrides::default(), &s).unwrap();
     let b = vet_with(&file, &text, &Overrides::default(), &s).unwrap();
@@ -108,7 +109,7 @@ fn same_inputs_give_a_byte_identical_report_and_step_log() {
 
 #[test]
 fn frozen_trials_leave_the_rule_set_alone() {
-    let (file, text) = learned(3, 20, 60);
+    let RuleSetText { file, text } = learned(3, 20, 60);
     let v = vet_with(
         &file,
         &text,
@@ -123,7 +124,7 @@ fn frozen_trials_leave_the_rule_set_alone() {
 
 #[test]
 fn overrides_are_recorded_and_change_the_parameter_hash() {
-    let (file, text) = learned(4, 10, 20);
+    let RuleSetText { file, text } = learned(4, 10, 20);
     let s = settings(1, Mode::Frozen);
     let nominal = vet_with(&file, &text, &Overrides::default(), &s).unwrap();
     let o = Overrides::parse(&["friction=0.3", "kp=500"]).unwrap();
@@ -144,7 +145,7 @@ fn overrides_are_recorded_and_change_the_parameter_hash() {
 
 #[test]
 fn bad_settings_and_bad_models_are_errors() {
-    let (file, text) = learned(1, 2, 5);
+    let RuleSetText { file, text } = learned(1, 2, 5);
     let e = vet_with(
         &file,
         &text,
@@ -195,7 +196,7 @@ fn stopping_at_the_first_fall_keeps_the_verdict_and_ends_the_trial_there() {
     // cheap to run in full).
     let (file, text, full) = (1..=10)
         .map(|seed| {
-            let (file, text) = learned(seed, 90, 500);
+            let RuleSetText { file, text } = learned(seed, 90, 500);
             let full = vet_with(
                 &file,
                 &text,
@@ -230,7 +231,7 @@ fn stopping_at_the_first_fall_keeps_the_verdict_and_ends_the_trial_there() {
 #[test]
 fn every_trial_ticks_max_steps_commands_even_when_it_stops_early() {
     use std::sync::atomic::{AtomicUsize, Ordering};
-    let (file, text) = learned(2, 20, 60);
+    let RuleSetText { file, text } = learned(2, 20, 60);
     let physics = PhysicsParams::default();
     let overrides = Overrides::default();
     let target = PhysicsSpec::embedded(&overrides, &physics);
@@ -252,7 +253,7 @@ fn every_trial_ticks_max_steps_commands_even_when_it_stops_early() {
 
 #[test]
 fn the_trajectory_plot_marks_every_fall() {
-    let (file, text) = learned(2, 20, 60);
+    let RuleSetText { file, text } = learned(2, 20, 60);
     let v = vet_with(
         &file,
         &text,

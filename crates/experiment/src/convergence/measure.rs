@@ -14,7 +14,7 @@ use gaitlab_core::execution::Controller;
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_lab::calibration::design::{design, DesignSettings};
 use gaitlab_lab::calibration::measure::measure;
-use gaitlab_lab::ruleset::RuleSetFile;
+use gaitlab_lab::ruleset::RuleSetText;
 use gaitlab_lab::vetting::{self, VetError, VetSettings};
 use gaitlab_lcs::episode::Mode;
 use gaitlab_physics::PhysicsError;
@@ -140,7 +140,7 @@ pub struct RuleSetRun {
 /// Vet every rule set once in `mode` (the vetting's other defaults), in parallel.
 pub fn vet_rule_sets(
     target: &PhysicsSpec,
-    rule_sets: &[(RuleSetFile, String)],
+    rule_sets: &[RuleSetText],
     mode: Mode,
     on_command: &(dyn Fn() + Sync),
 ) -> Result<Vec<RuleSetRun>, VetError> {
@@ -150,7 +150,7 @@ pub fn vet_rule_sets(
     };
     let runs: Vec<_> = rule_sets
         .par_iter()
-        .map(|(file, text): &(RuleSetFile, String)| {
+        .map(|RuleSetText { file, text }: &RuleSetText| {
             let v = vetting::vet(
                 file,
                 text.as_bytes(),

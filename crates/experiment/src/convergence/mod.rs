@@ -29,7 +29,7 @@ use gaitlab_core::robot::RobotSpec;
 use gaitlab_lab::crosscheck::sample_commands;
 use gaitlab_lab::files::{self, FileError};
 use gaitlab_lab::outputs::{write_csv, write_json, OutputError};
-use gaitlab_lab::ruleset::RuleSetFile;
+use gaitlab_lab::ruleset::{RuleSetFile, RuleSetText};
 use gaitlab_lab::vetting::VetError;
 use gaitlab_lcs::episode::Mode;
 use gaitlab_physics::{Overrides, PhysicsError, PhysicsParams};
@@ -140,20 +140,14 @@ pub fn run_and_write(
 
 /// Learn the rule sets of the experiment file at `path` (its seeds, episodes and
 /// learning parameters), without writing anything.
-fn learn_rule_sets(
-    path: &Path,
-    robot: &RobotSpec,
-) -> Result<Vec<(RuleSetFile, String)>, ConvergenceError> {
+fn learn_rule_sets(path: &Path, robot: &RobotSpec) -> Result<Vec<RuleSetText>, ConvergenceError> {
     let exp = ExperimentFile::load(path)?;
     let overrides = Overrides::default();
     let runs = learn_all(&exp, robot, &embedded(&exp.physics, &overrides), &|| ())?;
     runs.iter()
         .map(|run| {
-            let file = RuleSetFile::from_run(run, EMBEDDED_URDF_LABEL);
-            let text = file
-                .to_json()
-                .map_err(|e| ConvergenceError::Encode(e.to_string()))?;
-            Ok((file, text))
+            RuleSetText::encode(RuleSetFile::from_run(run, EMBEDDED_URDF_LABEL))
+                .map_err(|e| ConvergenceError::Encode(e.to_string()))
         })
         .collect()
 }
@@ -209,7 +203,7 @@ fn measure_setting(
 fn vet_setting(
     m: &mut Measured,
     overrides: &Overrides,
-    rule_sets: &[(RuleSetFile, String)],
+    rule_sets: &[RuleSetText],
     progress: &StudyProgress,
 ) -> Result<(), ConvergenceError> {
     let label = m.setting.label();
@@ -217,7 +211,7 @@ fn vet_setting(
     let target = embedded(&physics, overrides);
     let budget: u64 = rule_sets
         .iter()
-        .map(|(f, _)| f.params.task.max_steps as u64)
+        .map(|r| r.file.params.task.max_steps as u64)
         .sum();
     for (mode, slot) in [
         (Mode::Frozen, &mut m.frozen),

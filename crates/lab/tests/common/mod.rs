@@ -5,13 +5,13 @@ use gaitlab_core::oct1b::EMBEDDED_URDF_LABEL;
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::task::TaskParams;
 use gaitlab_lab::learning::{learn, summarize, LearningParams};
-use gaitlab_lab::ruleset::RuleSetFile;
+use gaitlab_lab::ruleset::{RuleSetFile, RuleSetText};
 use gaitlab_lab::vetting::{vet, VetError, VetSettings, Vetting};
 use gaitlab_physics::PhysicsSpec;
 use gaitlab_physics::{Overrides, PhysicsParams};
 
 /// A rule set learned on the boat, as `learn` would save it, with its JSON text.
-pub fn learned(seed: u64, episodes: usize, max_steps: usize) -> (RuleSetFile, String) {
+pub fn learned(seed: u64, episodes: usize, max_steps: usize) -> RuleSetText {
     let params = LearningParams {
         task: TaskParams {
             max_steps,
@@ -29,8 +29,7 @@ pub fn learned(seed: u64, episodes: usize, max_steps: usize) -> (RuleSetFile, St
         params,
         summary,
     );
-    let text = file.to_json().unwrap();
-    (file, text)
+    RuleSetText::encode(file).unwrap()
 }
 
 /// `file` (whose JSON is `text`, read from "rules.json") vetted on the embedded robot
