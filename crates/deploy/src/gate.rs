@@ -52,24 +52,49 @@ pub enum Refusal {
     Rerun { report: String, message: String },
 }
 
+/// The rule set deployed, as the gate checks it.
+#[derive(Clone, Copy, Debug)]
+pub struct RuleSet<'a> {
+    /// Names it in refusals and in the re-run's report.
+    pub label: &'a str,
+    pub file: &'a RuleSetFile,
+    /// Its exact bytes: what the report's `rules.sha256` is of.
+    pub bytes: &'a [u8],
+}
+
+/// The robot description deployed on. Named fields because two positional `&str`s
+/// (text and label) compile in either order.
+#[derive(Clone, Copy, Debug)]
+pub struct Urdf<'a> {
+    /// Its text: what the report's `urdf.sha256` is of, and what the re-run simulates.
+    pub xml: &'a str,
+    /// Names it in refusals and in the re-run's report.
+    pub label: &'a str,
+}
+
+/// What the gate is asked: may `rules` run on `urdf` on the word of `report`?
+#[derive(Clone, Copy, Debug)]
+pub struct Deployment<'a> {
+    pub rules: RuleSet<'a>,
+    pub urdf: Urdf<'a>,
+    /// Names the report in refusals.
+    pub report_label: &'a str,
+    pub report: &'a VetReport,
+}
+
 /// A controller as one line, for messages: `land-sweep-lift, stroke_speed 1`.
 fn describe(c: &Controller) -> String {
     format!("{}, stroke_speed {}", c.execution, c.stroke_speed)
 }
 
-/// Check that `report` vouches for deploying `rules_bytes` (whose controller is
-/// `rules_controller`) on `urdf_xml`, as far as its fields go: its parameters hash, the
+/// Check that the report vouches for deploying the rule set's bytes (with its
+/// controller) on the URDF, as far as its fields go: its parameters hash, the
 /// controller, the rule set's and the URDF's hashes, its verdict. Cheap; the re-run
 /// ([`reverify`]) comes after.
-pub fn check(
-    rules_path: &str,
-    rules_bytes: &[u8],
-    rules_controller: &Controller,
-    report_path: &str,
-    report: &VetReport,
-    urdf_label: &str,
-    urdf_xml: &str,
-) -> Result<(), Refusal> {
+pub fn check(d: &Deployment) -> Result<(), Refusal> {
+    let (report_path, report) = (d.report_label, d.report);
+    let rules_path = d.rules.label;
+    let rules_controller = &d.rules.file.params.controller;
     if report.parameters.sha256() != report.parameters_sha256 {
         return Err(Refusal::ParametersChanged {
             report: report_path.into(),
@@ -85,7 +110,7 @@ pub fn check(
             found: describe(rules_controller),
         });
     }
-    let found = sha256_hex(rules_bytes);
+    let found = sha256_hex(d.rules.bytes);
     if found != report.rules.sha256 {
         return Err(Refusal::RulesChanged {
             rules: rules_path.into(),
@@ -93,10 +118,10 @@ pub fn check(
             found,
         });
     }
-    let found = sha256_hex(urdf_xml.as_bytes());
+    let found = sha256_hex(d.urdf.xml.as_bytes());
     if found != report.urdf.sha256 {
         return Err(Refusal::UrdfChanged {
-            urdf: urdf_label.into(),
+            urdf: d.urdf.label.into(),
             expected: report.urdf.sha256.clone(),
             found,
         });
@@ -163,25 +188,16 @@ pub fn check_as_deployed(report_path: &str, report: &VetReport) -> Result<(), Re
     Ok(())
 }
 
-/// Re-run the vetting `report` records (the rule set `file` from `rules_bytes`, on
-/// `urdf_xml`, with the report's physics, overrides, mode, trials, seed and
-/// stop_at_fall) and refuse unless it reproduces the report bit for bit and passes.
+/// Re-run the vetting the report records (the rule set, from its bytes, on the URDF,
+/// with the report's physics, overrides, mode, trials, seed and stop_at_fall) and
+/// refuse unless it reproduces the report bit for bit and passes.
 /// Compared: `parameters`, `verdict` and every trial, as serialized (so every float
 /// bit for bit; the JSON reader round-trips floats exactly). Not compared: the paths
 /// the report names its files by (`rules.source`, `urdf.source`: where `vet` ran from,
 /// the hashes are checked by [`check`]), `gaitlab_version`, and `boat_prediction`
 /// (not part of the verdict, and made with a boat file deploy is not given).
-#[allow(clippy::too_many_arguments)]
-pub fn reverify(
-    file: &RuleSetFile,
-    rules_bytes: &[u8],
-    rules_path: &str,
-    urdf_xml: &str,
-    urdf_label: &str,
-    report_path: &str,
-    report: &VetReport,
-    on_command: &(dyn Fn() + Sync),
-) -> Result<(), Refusal> {
+pub fn reverify(d: &Deployment, on_command: &(dyn Fn() + Sync)) -> Result<(), Refusal> {
+    let (report_path, report) = (d.report_label, d.report);
     let p = &report.parameters;
     // A report whose trial list does not fit its own counts is not re-run: its claimed
     // trial count could be anything.
@@ -197,8 +213,8 @@ pub fn reverify(
         });
     }
     let target = PhysicsSpec {
-        urdf_xml,
-        urdf_label,
+        urdf_xml: d.urdf.xml,
+        urdf_label: d.urdf.label,
         overrides: &p.overrides,
         // The physics in effect: the overrides set absolute values, so applying them
         // again gives the same parameters.
@@ -214,9 +230,9 @@ pub fn reverify(
         ..VetSettings::default()
     };
     let rerun = vetting::vet(
-        file,
-        rules_bytes,
-        rules_path,
+        d.rules.file,
+        d.rules.bytes,
+        d.rules.label,
         &target,
         &settings,
         on_command,

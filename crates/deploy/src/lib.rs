@@ -42,7 +42,7 @@ use gaitlab_servo::link::{DryRunLink, Link, LoopbackLink, SerialLink};
 use gaitlab_servo::serial_robot::{self, Cycle, SerialError, SerialRobot};
 use gaitlab_servo::virtual_servos::VirtualServos;
 
-pub use gate::{check, check_as_deployed, reverify, Refusal};
+pub use gate::{check, check_as_deployed, reverify, Deployment, Refusal, RuleSet, Urdf};
 pub use log::{DeployRecord, LogRow, RunLog, LOG_HEADER};
 
 /// Most commands one deployment runs: its log in memory and on disk stays small (run.csv
@@ -224,7 +224,16 @@ pub fn deploy(request: &DeployRequest, io: DeployIo) -> Result<DeployOutcome, De
     check_out(flag, &dir)?;
     let gate_refusal = match (r.report, r.force_unvetted) {
         (Some(report_path), forced) => {
-            match pass_gate(&file, &bytes, &rules_label, report_path, &xml, &label, &io) {
+            let rules = RuleSet {
+                label: &rules_label,
+                file: &file,
+                bytes: &bytes,
+            };
+            let urdf = Urdf {
+                xml: &xml,
+                label: &label,
+            };
+            match pass_gate(rules, urdf, report_path, &io) {
                 Ok(()) => None,
                 Err(DeployError::Refused(refusal)) if forced => Some(refusal.to_string()),
                 Err(e) => return Err(e),
@@ -306,12 +315,9 @@ pub fn deploy(request: &DeployRequest, io: DeployIo) -> Result<DeployOutcome, De
 
 /// The whole gate: the report's fields, then how it was made, then its re-run.
 fn pass_gate(
-    file: &RuleSetFile,
-    bytes: &[u8],
-    rules_label: &str,
+    rules: RuleSet,
+    urdf: Urdf,
     report_path: &Path,
-    xml: &str,
-    label: &str,
     io: &DeployIo,
 ) -> Result<(), DeployError> {
     let report_text = files::read_to_string(report_path)?;
@@ -320,31 +326,20 @@ fn pass_gate(
     // How the report was made first: a learning-mode or lenient report is refused for
     // that, whatever its verdict.
     check_as_deployed(&report_label, &report)?;
-    check(
-        rules_label,
-        bytes,
-        &file.params.controller,
-        &report_label,
-        &report,
-        label,
-        xml,
-    )?;
-    let trials = report.parameters.trials;
+    let d = Deployment {
+        rules,
+        urdf,
+        report_label: &report_label,
+        report: &report,
+    };
+    check(&d)?;
+    let (trials, rules_label) = (report.parameters.trials, rules.label);
     (io.note)(&format!(
         "re-running the vetting of {rules_label} ({trials} trial{}, up to {} commands each) before the robot moves…",
         if trials == 1 { "" } else { "s" },
         report.parameters.task.max_steps
     ));
-    reverify(
-        file,
-        bytes,
-        rules_label,
-        xml,
-        label,
-        &report_label,
-        &report,
-        io.on_command,
-    )?;
+    reverify(&d, io.on_command)?;
     Ok(())
 }
 
