@@ -1,7 +1,8 @@
 //! The lab: the studies a researcher runs on one rule set or one robot. Rule-set files,
 //! learning, trials, vetting on physics, grounding rounds, calibration of the boat, the
 //! perturbed family, cross-checks (and the MJCF export for a second engine), hand-written
-//! walks, provenance (hashes), units of work, and the one place that writes files.
+//! walks, provenance (hashes), units of work, the one place that writes files and the one
+//! writer of Markdown tables.
 //! Experiments (many seeds, arms, sweeps) are `gaitlab-experiment`; the hardware is
 //! `gaitlab-deploy`.
 
@@ -13,6 +14,7 @@ pub mod gait_file;
 pub mod grounding;
 pub mod inputs;
 pub mod learning;
+pub mod markdown;
 pub mod mjcf_export;
 pub mod outputs;
 pub mod provenance;
