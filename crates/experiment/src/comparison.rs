@@ -20,6 +20,7 @@ use gaitlab_core::stats::median;
 use gaitlab_lab::calibration::{self, Calibration};
 use gaitlab_lab::files;
 use gaitlab_lab::learning::LearnOn;
+use gaitlab_lab::markdown::{Align::*, Table};
 use gaitlab_lab::outputs::{self, OutputError};
 use gaitlab_lab::vetting::TrialReport;
 use gaitlab_plot::{self as plot, ArmBar};
@@ -396,52 +397,81 @@ impl Comparison {
             self.arms.len(),
             n
         );
-        s.push_str(
-            "| boat model | p | c_v | c_θ | noise | learned on boat | transfer: nominal | transfer: family | cycle screen | reached goal: nominal / family | median steps to goal: nominal / family | mean falls: nominal / family | median \\|total turn\\|: nominal / family | median \\|turn per cm\\|: nominal / family | seeds that transfer (nominal) |\n\
-             |---|---:|---:|---:|:---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n",
-        );
+        let mut arms = Table::new(&[
+            "boat model",
+            "p",
+            "c_v",
+            "c_θ",
+            "noise",
+            "learned on boat",
+            "transfer: nominal",
+            "transfer: family",
+            "cycle screen",
+            "reached goal: nominal / family",
+            "median steps to goal: nominal / family",
+            "mean falls: nominal / family",
+            "median \\|total turn\\|: nominal / family",
+            "median \\|turn per cm\\|: nominal / family",
+            "seeds that transfer (nominal)",
+        ])
+        .align(&[
+            Plain, Right, Right, Right, Center, Right, Right, Right, Right, Right, Right, Right,
+            Right, Right, Plain,
+        ]);
         for a in &self.arms {
             let r = a.row();
             // Without a family its columns say so, rather than "0 of 0" and NaN.
             let fam = r.family_pairs > 0;
             let f = |text: String| if fam { text } else { "–".into() };
-            s.push_str(&format!(
-                "| {} | {:.3} | {:.3} | {:.3} | {} | {} of {} | **{} of {}** | {} | {} of {} | {} / {} of {} | {} / {} | {:.1} / {} | {:.0}° / {} | {:.2}° / {} | {} |\n",
-                r.arm,
-                r.p,
-                r.c_v,
-                r.c_theta,
-                if r.noise { "yes" } else { "no" },
-                r.learned,
-                r.runs,
-                r.nominal_transferred,
-                r.runs,
+            arms.row(vec![
+                r.arm.clone(),
+                format!("{:.3}", r.p),
+                format!("{:.3}", r.c_v),
+                format!("{:.3}", r.c_theta),
+                (if r.noise { "yes" } else { "no" }).to_string(),
+                format!("{} of {}", r.learned, r.runs),
+                format!("**{} of {}**", r.nominal_transferred, r.runs),
                 f(format!(
                     "**{} of {}** ({:.0} %)",
                     r.family_transferred,
                     r.family_pairs,
                     100.0 * r.family_transferred as f64 / r.family_pairs.max(1) as f64
                 )),
-                r.cycle_screen_passes,
-                r.runs,
-                r.nominal_reached_goal,
-                f(r.family_reached_goal.to_string()),
-                r.family_pairs.max(r.runs),
-                opt_f(r.nominal_median_steps_to_goal),
-                opt_f(r.family_median_steps_to_goal),
-                r.nominal_mean_falls,
-                f(format!("{:.1}", r.family_mean_falls)),
-                r.nominal_median_abs_turn_deg,
-                f(format!("{:.0}°", r.family_median_abs_turn_deg)),
-                r.nominal_median_abs_turn_per_cm_deg,
-                f(format!("{:.2}°", r.family_median_abs_turn_per_cm_deg)),
+                format!("{} of {}", r.cycle_screen_passes, r.runs),
+                format!(
+                    "{} / {} of {}",
+                    r.nominal_reached_goal,
+                    f(r.family_reached_goal.to_string()),
+                    r.family_pairs.max(r.runs)
+                ),
+                format!(
+                    "{} / {}",
+                    opt_f(r.nominal_median_steps_to_goal),
+                    opt_f(r.family_median_steps_to_goal)
+                ),
+                format!(
+                    "{:.1} / {}",
+                    r.nominal_mean_falls,
+                    f(format!("{:.1}", r.family_mean_falls))
+                ),
+                format!(
+                    "{:.0}° / {}",
+                    r.nominal_median_abs_turn_deg,
+                    f(format!("{:.0}°", r.family_median_abs_turn_deg))
+                ),
+                format!(
+                    "{:.2}° / {}",
+                    r.nominal_median_abs_turn_per_cm_deg,
+                    f(format!("{:.2}°", r.family_median_abs_turn_per_cm_deg))
+                ),
                 if r.nominal_seeds.is_empty() {
                     "none".into()
                 } else {
                     r.nominal_seeds.clone()
                 },
-            ));
+            ]);
         }
+        s.push_str(&arms.to_string());
         s.push_str(
             "\nTransfer: the rule set reaches the goal on physics within the command cap with no fall (one trial, learning on, as the paper's trial motion). Family: every (rule set, perturbed robot) pair. Cycle screen: rule sets whose gait, walked open loop on the nominal physics robot, makes an arc that reaches the goal. Turns are unwrapped totals over the first trial; turn per cm is per cm walked.\n",
         );
@@ -450,50 +480,72 @@ impl Comparison {
                 "The family's trials ended at their first fall (`stop_at_fall`): its transfer counts are exact, its goals, steps, falls and turns are those up to the first fall.\n",
             );
         }
-        s.push_str(
-            "\n| arm | controller | stroke speed | boat motion | learned on | episodes | fine-tuning on physics | grounding rounds × episodes |\n|---|---|---:|---|---|---:|---:|---:|\n",
-        );
+        let mut setup = Table::new(&[
+            "arm",
+            "controller",
+            "stroke speed",
+            "boat motion",
+            "learned on",
+            "episodes",
+            "fine-tuning on physics",
+            "grounding rounds × episodes",
+        ])
+        .align(&[Plain, Plain, Right, Plain, Plain, Right, Right, Right]);
         for a in &self.arms {
             let r = a.row();
             let form = match r.motion.as_str() {
                 "legs" => "legs (every foot on the ground)",
                 _ => "linear (eqs 16–22)",
             };
-            s.push_str(&format!(
-                "| {} | {} | {} | {} | {} | {} | {} | {} |\n",
-                r.arm,
-                r.execution,
-                r.stroke_speed,
+            setup.row(vec![
+                r.arm.clone(),
+                r.execution.to_string(),
+                r.stroke_speed.to_string(),
                 if r.table_keys > 0 {
                     format!("measured table ({} keys), else {form}", r.table_keys)
                 } else {
                     form.into()
                 },
-                r.learn_on,
-                r.episodes,
-                r.fine_tune_episodes,
+                r.learn_on.to_string(),
+                r.episodes.to_string(),
+                r.fine_tune_episodes.to_string(),
                 if r.grounding_rounds == 0 {
                     "none".to_string()
                 } else {
                     format!("{} × {}", r.grounding_rounds, r.grounding_episodes)
-                }
-            ));
+                },
+            ]);
         }
+        s.push_str(&format!("\n{setup}"));
         for a in &self.arms {
-            s.push_str(&format!(
-                "\n## {}\n\n| seed | boat: goals in last {} | nominal: goal | steps | falls | turned | turn per cm | transfers | family robots transferred to |\n|---:|---:|:---:|---:|---:|---:|---:|:---:|---:|\n",
-                a.name,
+            s.push_str(&format!("\n## {}\n\n", a.name));
+            let goals = format!(
+                "boat: goals in last {}",
                 a.result.runs.first().map_or(0, |r| r.late_window)
-            ));
+            );
+            let mut seeds = Table::new(&[
+                "seed",
+                goals.as_str(),
+                "nominal: goal",
+                "steps",
+                "falls",
+                "turned",
+                "turn per cm",
+                "transfers",
+                "family robots transferred to",
+            ])
+            .align(&[
+                Right, Right, Center, Right, Right, Right, Right, Center, Right,
+            ]);
             for run in &a.result.runs {
                 let t = a.result.transfers.iter().find(|t| t.seed == run.seed);
                 let f = t.and_then(|t| t.report.trials.first());
                 let fam = a.result.family_transfers_of(run.seed);
-                s.push_str(&format!(
-                    "| {} | {} | {} | {} | {} | {} | {} | {} | {} of {} |\n",
-                    run.seed,
-                    run.late_goals,
-                    f.map_or("-", |f| if f.reached_goal { "yes" } else { "no" }),
+                seeds.row(vec![
+                    run.seed.to_string(),
+                    run.late_goals.to_string(),
+                    f.map_or("-", |f| if f.reached_goal { "yes" } else { "no" })
+                        .to_string(),
                     f.map_or("-".into(), |f| f.steps.to_string()),
                     f.map_or("-".into(), |f| f.falls.to_string()),
                     f.map_or("-".into(), |f| format!("{:+.0}°", f.total_turn_deg)),
@@ -502,11 +554,12 @@ impl Comparison {
                         Some(t) if t.transferred() => "**yes**",
                         Some(_) => "no",
                         None => "-",
-                    },
-                    fam,
-                    a.result.family.len()
-                ));
+                    }
+                    .to_string(),
+                    format!("{} of {}", fam, a.result.family.len()),
+                ]);
             }
+            s.push_str(&seeds.to_string());
         }
         if let Some(c) = &self.calibration {
             s.push_str("\n## Calibration (the calibrated arms' p, c_v, c_θ)\n\n");

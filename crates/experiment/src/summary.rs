@@ -6,6 +6,7 @@ use crate::family::{overrides_label, FamilyVet};
 use crate::sweep::SweepRow;
 use crate::transfer::Transfer;
 use gaitlab_lab::learning::RunSummary;
+use gaitlab_lab::markdown::{Align::*, Table};
 use gaitlab_lab::vetting::TrialReport;
 
 /// A row of `summary.csv`: the boat columns, then the physics ones (empty when the
@@ -209,70 +210,84 @@ impl ExperimentResult {
             }
         );
         let w = self.runs.first().map_or(0, |r| r.late_window);
-        s.push_str(&format!(
-            "| seed | goals | goals in last {w} | first goal | steps stabilized at | median steps (last {w}) | final rules |"
-        ));
+        let (last, median) = (
+            format!("goals in last {w}"),
+            format!("median steps (last {w})"),
+        );
+        let mut header = vec![
+            "seed",
+            "goals",
+            last.as_str(),
+            "first goal",
+            "steps stabilized at",
+            median.as_str(),
+            "final rules",
+        ];
+        let mut align = vec![Right; 7];
         let fam = !self.family.is_empty();
         if vetted {
-            s.push_str(" physics: goal | steps | falls (tipped) | turned | turn per cm | transfers | cycle screen: commands | turn per cm, physics / boat | arc reaches goal |");
+            header.extend([
+                "physics: goal",
+                "steps",
+                "falls (tipped)",
+                "turned",
+                "turn per cm",
+                "transfers",
+                "cycle screen: commands",
+                "turn per cm, physics / boat",
+                "arc reaches goal",
+            ]);
+            align.extend([
+                Center, Right, Right, Right, Right, Center, Right, Right, Center,
+            ]);
         }
         if fam {
-            s.push_str(" perturbed robots transferred to |");
+            header.push("perturbed robots transferred to");
+            align.push(Right);
         }
-        s.push_str("\n|---:|---:|---:|---:|---:|---:|---:|");
-        if vetted {
-            s.push_str(":---:|---:|---:|---:|---:|:---:|---:|---:|:---:|");
-        }
-        if fam {
-            s.push_str("---:|");
-        }
-        s.push('\n');
+        let mut table = Table::new(&header).align(&align);
         for r in &self.runs {
-            s.push_str(&format!(
-                "| {} | {} | {} | {} | {} | {} | {} |",
-                r.seed,
-                r.goals,
-                r.late_goals,
+            let mut cells = vec![
+                r.seed.to_string(),
+                r.goals.to_string(),
+                r.late_goals.to_string(),
                 opt(r.first_goal),
                 opt(r.stabilized_episode),
-                r.late_median_steps,
-                r.final_rules
-            ));
+                r.late_median_steps.to_string(),
+                r.final_rules.to_string(),
+            ];
             if let Some(t) = self.transfer_of(r.seed) {
                 match t.first() {
-                    Some(f) => s.push_str(&format!(
-                        " {} | {} | {} ({}) | {:+.0}° | {} | {} |",
-                        if f.reached_goal { "yes" } else { "no" },
-                        f.steps,
-                        f.falls,
-                        f.tipped,
-                        f.total_turn_deg,
+                    Some(f) => cells.extend([
+                        (if f.reached_goal { "yes" } else { "no" }).to_string(),
+                        f.steps.to_string(),
+                        format!("{} ({})", f.falls, f.tipped),
+                        format!("{:+.0}°", f.total_turn_deg),
                         per_cm(f.turn_per_cm_deg),
-                        if t.transferred() { "**yes**" } else { "no" }
-                    )),
-                    None => s.push_str(" - | - | - | - | - | - |"),
+                        (if t.transferred() { "**yes**" } else { "no" }).to_string(),
+                    ]),
+                    None => cells.extend(["-"; 6].map(String::from)),
                 }
                 let c = &t.report.cycle_screen;
                 let tpc = |a: &Option<gaitlab_lab::vetting::Arc>| {
                     per_cm(a.as_ref().and_then(|a| a.turn_per_cm_deg))
                 };
-                s.push_str(&format!(
-                    " {} | {} / {} | {} |",
-                    c.cycle.len(),
-                    tpc(&c.physics),
-                    tpc(&c.boat),
-                    if c.passes() { "yes" } else { "no" }
-                ));
+                cells.extend([
+                    c.cycle.len().to_string(),
+                    format!("{} / {}", tpc(&c.physics), tpc(&c.boat)),
+                    (if c.passes() { "yes" } else { "no" }).to_string(),
+                ]);
             }
             if fam {
-                s.push_str(&format!(
-                    " {} of {} |",
+                cells.push(format!(
+                    "{} of {}",
                     self.family_transfers_of(r.seed),
                     self.family.len()
                 ));
             }
-            s.push('\n');
+            table.row(cells);
         }
+        s.push_str(&table.to_string());
         s
     }
 
@@ -326,21 +341,29 @@ impl ExperimentResult {
             pairs: n,
         } = self.family_counts();
         s.push_str(&format!(
-            "\n## Perturbed family\n\n**{t} of {n}** (rule set, robot) pairs transfer; falls allowed, {r} of {n} reach the goal.\n\n| robot | parameters | transfer | reached goal |\n|---:|---|---:|---:|\n"
+            "\n## Perturbed family\n\n**{t} of {n}** (rule set, robot) pairs transfer; falls allowed, {r} of {n} reach the goal.\n\n"
         ));
+        let mut table = Table::new(&["robot", "parameters", "transfer", "reached goal"])
+            .align(&[Right, Plain, Right, Right]);
         for f in &self.family {
             let k = f.transfers.len();
-            s.push_str(&format!(
-                "| {} | {} | {} of {k} | {} of {k} |\n",
-                f.robot,
+            table.row(vec![
+                f.robot.to_string(),
                 overrides_label(&f.overrides),
-                f.transfers.iter().filter(|t| t.transferred()).count(),
-                f.transfers
-                    .iter()
-                    .filter(|t| t.first().is_some_and(|x| x.reached_goal))
-                    .count(),
-            ));
+                format!(
+                    "{} of {k}",
+                    f.transfers.iter().filter(|t| t.transferred()).count()
+                ),
+                format!(
+                    "{} of {k}",
+                    f.transfers
+                        .iter()
+                        .filter(|t| t.first().is_some_and(|x| x.reached_goal))
+                        .count()
+                ),
+            ]);
         }
+        s.push_str(&table.to_string());
         s
     }
 
@@ -348,23 +371,26 @@ impl ExperimentResult {
     fn sweep_section(&self) -> String {
         let mut s = String::new();
         if let Some(first) = self.sweep.first() {
-            s.push_str(&format!(
-                "\n## Sweep of {}\n\n| {} | transfer | reached goal | mean falls | median steps to goal |\n|---:|---:|---:|---:|---:|\n",
-                first.parameter, first.parameter
-            ));
+            s.push_str(&format!("\n## Sweep of {}\n\n", first.parameter));
+            let mut table = Table::new(&[
+                first.parameter.as_str(),
+                "transfer",
+                "reached goal",
+                "mean falls",
+                "median steps to goal",
+            ])
+            .align(&[Right; 5]);
             for r in &self.sweep {
-                s.push_str(&format!(
-                    "| {} | {} of {} | {} of {} | {:.1} | {} |\n",
-                    r.value,
-                    r.transferred,
-                    r.total,
-                    r.reached_goal,
-                    r.total,
-                    r.mean_falls,
+                table.row(vec![
+                    r.value.to_string(),
+                    format!("{} of {}", r.transferred, r.total),
+                    format!("{} of {}", r.reached_goal, r.total),
+                    format!("{:.1}", r.mean_falls),
                     r.median_steps_to_goal
-                        .map_or("-".into(), |m| format!("{m}"))
-                ));
+                        .map_or("-".into(), |m| format!("{m}")),
+                ]);
             }
+            s.push_str(&table.to_string());
         }
         s
     }

@@ -18,6 +18,7 @@ use serde::Serialize;
 
 use crate::files::{self, FileError, PlotWriteError};
 use crate::inputs::{self, InputError};
+use crate::markdown::{Align::*, Table};
 use crate::outputs::{write_csv, write_json, OutputError};
 use gaitlab_core::action::{Command, N_COMMANDS, N_LEGS};
 use gaitlab_core::body::{Body, Pose};
@@ -516,12 +517,22 @@ impl CrossCheck {
             self.sampled,
             100.0 * self.agreement
         );
-        s.push_str("| boat \\ physics | stable | unstable |\n|---|---:|---:|\n");
-        s.push_str(&format!(
-            "| stable | {} | {} |\n| unstable | {} | {} |\n\n",
-            t.both_stable, t.boat_only, t.physics_only, t.both_unstable
-        ));
-        s.push_str("| disagreement | count | examples |\n|---|---:|---|\n");
+        let mut verdicts =
+            Table::new(&["boat \\ physics", "stable", "unstable"]).align(&[Plain, Right, Right]);
+        verdicts
+            .row(vec![
+                "stable".into(),
+                t.both_stable.to_string(),
+                t.boat_only.to_string(),
+            ])
+            .row(vec![
+                "unstable".into(),
+                t.physics_only.to_string(),
+                t.both_unstable.to_string(),
+            ]);
+        s.push_str(&format!("{verdicts}\n"));
+        let mut kinds =
+            Table::new(&["disagreement", "count", "examples"]).align(&[Plain, Right, Plain]);
         for k in &self.disagreements {
             let ex: Vec<&str> = k
                 .tally
@@ -530,13 +541,13 @@ impl CrossCheck {
                 .take(5)
                 .map(String::as_str)
                 .collect();
-            s.push_str(&format!(
-                "| {} | {} | {} |\n",
-                k.kind.description(),
-                k.tally.count,
-                ex.join(", ")
-            ));
+            kinds.row(vec![
+                k.kind.description().to_string(),
+                k.tally.count.to_string(),
+                ex.join(", "),
+            ]);
         }
+        s.push_str(&kinds.to_string());
         let m = &self.margin_signs;
         s.push_str(&format!(
             "\nMargin signs differ on {} of {} commands with both margins ({} with the body \

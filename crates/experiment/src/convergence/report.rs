@@ -7,6 +7,7 @@ use crate::convergence::file::{Criteria, Setting};
 use crate::convergence::measure::{Example1, Move, RuleSetRun, Standing};
 use gaitlab_core::action::Command;
 use gaitlab_core::stats::rms;
+use gaitlab_lab::markdown::{Align::*, Table};
 
 /// Version of `convergence.json`.
 pub const SCHEMA: u32 = 2;
@@ -289,12 +290,23 @@ impl Study {
             t.spread.sideways_cm,
             t.spread.rotation_deg,
         );
-        s.push_str(
-            "| setting | substeps/s | Ex 1 forward cm | Ex 1 sideways mm | Ex 1 rotation ° \
-             | standing agreement % | RMS Δv cm | RMS sideways cm | RMS Δθ ° \
-             | frozen pass / goal / falls | learning pass / goal / falls | meets all |\n\
-             |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|:---:|\n",
-        );
+        let mut table = Table::new(&[
+            "setting",
+            "substeps/s",
+            "Ex 1 forward cm",
+            "Ex 1 sideways mm",
+            "Ex 1 rotation °",
+            "standing agreement %",
+            "RMS Δv cm",
+            "RMS sideways cm",
+            "RMS Δθ °",
+            "frozen pass / goal / falls",
+            "learning pass / goal / falls",
+            "meets all",
+        ])
+        .align(&[
+            Plain, Right, Right, Right, Right, Right, Right, Right, Right, Right, Right, Center,
+        ]);
         let rows = [&self.finer, &self.reference]
             .into_iter()
             .chain(&self.candidates);
@@ -302,34 +314,35 @@ impl Study {
             let e = &r.example_1;
             let is_ref = std::ptr::eq(r, &self.reference);
             let is_finer = std::ptr::eq(r, &self.finer);
-            s.push_str(&format!(
-                "| {}{} | {:.0} | {:.2} | {:+.3} | {:+.3} | {} | {:.3} | {:.3} | {:.3} | {} | {} | {} |\n",
-                r.label,
-                if is_ref {
-                    " (reference)"
-                } else if is_finer {
-                    " (finer run)"
-                } else {
-                    ""
-                },
-                r.iterations_per_second,
-                e.forward_cm,
-                e.sideways_mm,
-                e.rotation_deg,
+            let role = if is_ref {
+                " (reference)"
+            } else if is_finer {
+                " (finer run)"
+            } else {
+                ""
+            };
+            table.row(vec![
+                format!("{}{role}", r.label),
+                format!("{:.0}", r.iterations_per_second),
+                format!("{:.2}", e.forward_cm),
+                format!("{:+.3}", e.sideways_mm),
+                format!("{:+.3}", e.rotation_deg),
                 r.standing_agreement
                     .map_or("—".into(), |a| format!("{:.2}", a * 100.0)),
-                r.move_rms.forward_cm,
-                r.move_rms.sideways_cm,
-                r.move_rms.rotation_deg,
+                format!("{:.3}", r.move_rms.forward_cm),
+                format!("{:.3}", r.move_rms.sideways_cm),
+                format!("{:.3}", r.move_rms.rotation_deg),
                 vetting_cell(&r.frozen),
                 vetting_cell(&r.learning),
                 if is_ref || is_finer {
                     "—"
                 } else {
                     mark(r.checks.all())
-                },
-            ));
+                }
+                .to_string(),
+            ]);
         }
+        s.push_str(&table.to_string());
         s.push_str(&format!(
             "\nChosen (fewest substeps per simulated second meeting every \
              criterion): **{}**.\n",
@@ -359,14 +372,12 @@ impl Study {
             .collect();
         let mut s = String::from(
             "\nPer rule set: frozen / learning, `P` passed, then falls (`goal` when it \
-             reached the goal without passing).\n\n| setting |",
+             reached the goal without passing).\n\n",
         );
-        for seed in &seeds {
-            s.push_str(&format!(" seed {seed} |"));
-        }
-        s.push_str("\n|---|");
-        s.push_str(&"---|".repeat(seeds.len()));
-        s.push('\n');
+        let columns: Vec<String> = std::iter::once("setting".to_string())
+            .chain(seeds.iter().map(|seed| format!("seed {seed}")))
+            .collect();
+        let mut table = Table::new(&columns);
         let cell = |runs: &Option<Vec<RuleSetRun>>, seed: u64| -> String {
             runs.as_ref()
                 .and_then(|r| r.iter().find(|t| t.seed == seed))
@@ -381,16 +392,15 @@ impl Study {
                 })
         };
         for r in vetted {
-            s.push_str(&format!("| {} |", r.label));
-            for &seed in &seeds {
-                s.push_str(&format!(
-                    " {} / {} |",
-                    cell(&r.frozen, seed),
-                    cell(&r.learning, seed)
-                ));
-            }
-            s.push('\n');
+            table.row(
+                std::iter::once(r.label.clone())
+                    .chain(seeds.iter().map(|&seed| {
+                        format!("{} / {}", cell(&r.frozen, seed), cell(&r.learning, seed))
+                    }))
+                    .collect(),
+            );
         }
+        s.push_str(&table.to_string());
         s
     }
 }

@@ -11,6 +11,7 @@ use crate::calibration::design::side_threshold;
 use crate::calibration::fit::{fit, fit_samples, Fit, Uncertainty};
 use crate::calibration::measure::Measurement;
 use crate::calibration::table::TableFit;
+use crate::markdown::{Align::*, Table};
 
 /// One transition's row in the calibration report (`calibration.csv`, `[[transition]]`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -214,9 +215,7 @@ impl Calibration {
         let mut s = format!(
             "Fitted boat parameters (q = {} held: the scale gauge): p = {:.4} (p/q = {:.4}), c_v = {:.4} cm, c_θ = {:.4}°\n\n\
              {} transitions measured, {} fitted ({} fell). The fit explains {:.1} % of Δv and {:.1} % of Δθ; \
-             RMS error {:.2} cm and {:.2}° (largest {:.2} cm, {:.2}°); sideways motion the boat cannot make: RMS {:.2} cm.\n\n\
-             | group | transitions | RMS error Δv [cm] | mean \\|Δv\\| [cm] | RMS error Δθ [°] | mean \\|Δθ\\| [°] | RMS sideways [cm] |\n\
-             |---|---:|---:|---:|---:|---:|---:|\n",
+             RMS error {:.2} cm and {:.2}° (largest {:.2} cm, {:.2}°); sideways motion the boat cannot make: RMS {:.2} cm.\n\n",
             self.params.q,
             self.params.p,
             r.ratio_p_over_q,
@@ -233,18 +232,28 @@ impl Calibration {
             r.max_error_dtheta_deg,
             r.rms_lateral_cm,
         );
+        let mut table = Table::new(&[
+            "group",
+            "transitions",
+            "RMS error Δv [cm]",
+            "mean \\|Δv\\| [cm]",
+            "RMS error Δθ [°]",
+            "mean \\|Δθ\\| [°]",
+            "RMS sideways [cm]",
+        ])
+        .align(&[Plain, Right, Right, Right, Right, Right, Right]);
         for g in &r.groups {
-            s.push_str(&format!(
-                "| {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} |\n",
-                g.group,
-                g.transitions,
-                g.rms_error_dv_cm,
-                g.mean_abs_dv_cm,
-                g.rms_error_dtheta_deg,
-                g.mean_abs_dtheta_deg,
-                g.rms_lateral_cm
-            ));
+            table.row(vec![
+                g.group.clone(),
+                g.transitions.to_string(),
+                format!("{:.2}", g.rms_error_dv_cm),
+                format!("{:.2}", g.mean_abs_dv_cm),
+                format!("{:.2}", g.rms_error_dtheta_deg),
+                format!("{:.2}", g.mean_abs_dtheta_deg),
+                format!("{:.2}", g.rms_lateral_cm),
+            ]);
         }
+        s.push_str(&table.to_string());
         if let Some(u) = &self.uncertainty {
             s.push_str(&format!(
                 "\n95 % intervals over {} bootstrap resamples of the transitions: p {:.3}–{:.3}, c_v {:.3}–{:.3} cm, c_θ {:.3}–{:.3}°.\n",
