@@ -16,40 +16,15 @@ use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::corrections::{Correction, CorrectionIndex};
+use crate::counts::SideCounts;
 use crate::legs::{self, MotionForm};
 use crate::params::{BoatParams, Support, TurnConvention};
 use crate::table::{move_key, MotionEntry, MotionIndex};
-use gaitlab_core::action::{Command, Leg, LegAction, N_LEGS};
+use gaitlab_core::action::{Command, LegAction, N_LEGS};
 use gaitlab_core::body::{Body, Observation, Pose};
 use gaitlab_core::execution::{phases, Controller, Execution, PhaseKind};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::stability::{is_stable, MarginTable};
-
-/// Transition counts of one side: n_ij legs went from state i to state j (i, j ∈ {1, 2}).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub struct SideCounts {
-    pub n11: u32,
-    pub n12: u32,
-    pub n21: u32,
-    pub n22: u32,
-}
-
-impl SideCounts {
-    /// Count the contact transitions of the legs of one side between two commands.
-    pub fn between(from: &Command, to: &Command, left: bool) -> Self {
-        let mut c = SideCounts::default();
-        for leg in Leg::ALL.into_iter().filter(|l| l.is_left() == left) {
-            match (from.leg(leg), to.leg(leg)) {
-                (LegAction::ForwardDown, LegAction::ForwardDown) => c.n11 += 1,
-                (LegAction::ForwardDown, LegAction::BackDown) => c.n12 += 1,
-                (LegAction::BackDown, LegAction::ForwardDown) => c.n21 += 1,
-                (LegAction::BackDown, LegAction::BackDown) => c.n22 += 1,
-                _ => {} // a leg in the air or in transition does not propel (§4)
-            }
-        }
-        c
-    }
-}
 
 /// Eqs (16)–(18): the total driving force of one side.
 pub fn side_force(c: SideCounts, p: f64, q: f64) -> f64 {

@@ -18,7 +18,7 @@ use std::collections::HashMap;
 
 use serde::{Deserialize, Serialize};
 
-use crate::model::SideCounts;
+use crate::counts::SideCounts;
 
 /// One side's signature in a stroke: (net drive n12 − n21, fixed legs n11 + n22).
 pub type SideKey = (i32, u32);
