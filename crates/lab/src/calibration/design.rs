@@ -46,6 +46,9 @@ pub struct DesignSettings {
 /// fewer (e.g. a `min_margin` no stance meets) refuses to write its parameter file.
 pub const MIN_TRANSITIONS: usize = 8;
 
+/// Most moves a measured table may be measured from (each is a physics simulation).
+pub const MAX_TABLE_MOVES: usize = 100_000;
+
 fn is_zero(n: &usize) -> bool {
     *n == 0
 }
@@ -79,10 +82,9 @@ impl DesignSettings {
                 self.bootstrap
             ));
         }
-        if self.table_moves > crate::calibration::table::MAX_TABLE_MOVES {
+        if self.table_moves > MAX_TABLE_MOVES {
             return Err(format!(
-                "calibration.table_moves must be at most {}, got {}",
-                crate::calibration::table::MAX_TABLE_MOVES,
+                "calibration.table_moves must be at most {MAX_TABLE_MOVES}, got {}",
                 self.table_moves
             ));
         }

@@ -20,9 +20,6 @@ use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::stability::MarginTable;
 use gaitlab_physics::PhysicsError;
 
-/// Most moves a table may be measured from (each is a physics simulation).
-pub const MAX_TABLE_MOVES: usize = 100_000;
-
 /// How well the table predicts moves it was not built from.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
