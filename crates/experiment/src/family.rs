@@ -8,9 +8,9 @@ use serde::Serialize;
 
 use crate::file::ExperimentError;
 use crate::part::Todo;
-use crate::protocol::Units;
 use crate::resume;
 use crate::transfer::{tick_read_back, Transfer};
+use crate::units::Units;
 use gaitlab_lab::family::Family;
 use gaitlab_lab::files::{self};
 use gaitlab_lab::outputs::{self};

@@ -10,12 +10,14 @@
 //! The convergence study of the physics settings (`convergence/`) is here too: it runs
 //! the paper protocol's learning for its rule sets.
 //!
-//! Files: `file` (the TOML), `protocol` (the run), `transfer`, `sweep`, `family`,
-//! `summary` (the tables), `comparison` (`[[arm]]`s), `resume` (the output directory's
-//! run record, and reading complete units back), `part` (which units a shard or a
-//! merge's audit does), `slurm` (the experiment as Slurm job arrays: their scripts and
-//! their submission). Dependencies run one way:
-//! comparison -> protocol -> summary -> sweep, family -> transfer, resume -> file.
+//! Files: `file` (the TOML), `protocol` (the run), `units` (what a run's vetting units
+//! share), `transfer`, `sweep`, `family`, `summary` (the tables), `comparison`
+//! (`[[arm]]`s), `resume` (the output directory's run record, and reading complete units
+//! back), `part` (which units a shard or a merge's audit does), `slurm` (the experiment
+//! as Slurm job arrays: their scripts and their submission). Dependencies run one way,
+//! each file also using those further down (.ci/check-circles):
+//! {comparison, convergence} -> protocol -> summary -> {sweep, family} -> {units, resume}
+//! -> {transfer, part} -> file; slurm -> file.
 
 pub mod comparison;
 pub mod convergence;
@@ -28,6 +30,7 @@ pub mod slurm;
 pub mod summary;
 pub mod sweep;
 pub mod transfer;
+pub mod units;
 
 pub use family::{overrides_label, FamilyRow, FamilyVet};
 pub use file::{Arm, ExperimentError, ExperimentFile, Sweep};

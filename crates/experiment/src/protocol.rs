@@ -14,6 +14,7 @@ use crate::resume::{self, LearnedUnit};
 use crate::summary::{ExperimentResult, WallTime};
 use crate::sweep::{run_sweep, sweep_label, write_sweep};
 use crate::transfer::{tick_read_back, vet_one, Transfer};
+use crate::units::{vetting_hash, Units};
 use gaitlab_lab::files::{self};
 use std::time::Instant;
 
@@ -283,36 +284,6 @@ fn all_seeds_units(exp: &ExperimentFile, out: &Path) -> Vec<std::path::PathBuf> 
         dirs.extend((1..=f.robots).map(|k| family_dir(out, k)));
     }
     dirs
-}
-
-/// What the vetting units of one run share: the experiment, its [`resume::experiment_hash`],
-/// the learned rule sets in seed order, and the output directory.
-pub(crate) struct Units<'a> {
-    pub exp: &'a ExperimentFile,
-    pub key: &'a str,
-    pub rule_sets: &'a [(RuleSetFile, String)],
-    pub out: &'a Path,
-    pub part: &'a Part,
-}
-
-impl Units<'_> {
-    /// The inputs hash of a vetting unit: its kind and parameters, the experiment and
-    /// the rule sets it vets.
-    pub(crate) fn hash(&self, what: &str, rules: &[&(RuleSetFile, String)]) -> String {
-        vetting_hash(self.key, what, rules)
-    }
-}
-
-/// The inputs hash of a vetting unit: its kind and parameters, the experiment and the
-/// rule sets it vets.
-fn vetting_hash(key: &str, what: &str, rules: &[&(RuleSetFile, String)]) -> String {
-    let shas: Vec<String> = rules
-        .iter()
-        .map(|(_, text)| gaitlab_lab::provenance::sha256_hex(text.as_bytes()))
-        .collect();
-    let mut parts: Vec<&[u8]> = vec![what.as_bytes(), key.as_bytes()];
-    parts.extend(shas.iter().map(|s| s.as_bytes()));
-    units::inputs_hash(&parts)
 }
 
 /// One seed's learning unit, `out/seed-N/`. Its rule set comes with its JSON text and

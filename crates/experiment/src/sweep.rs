@@ -7,11 +7,11 @@ use serde::Serialize;
 
 use crate::file::{ExperimentError, ExperimentFile, Sweep};
 use crate::part::Todo;
-use crate::protocol::Units;
 use crate::resume;
 use crate::transfer::{
     mean_falls, median_steps_to_goal, tick_read_back, to_transfers, vet_all, Transfer,
 };
+use crate::units::Units;
 use gaitlab_lab::files::{self};
 use gaitlab_lab::outputs::{self, OutputError};
 use gaitlab_lab::units;
