@@ -12,8 +12,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::learning::LearningParams;
 use crate::ruleset::RuleSetFile;
-use crate::vetting::run::wrap_angle;
-use crate::vetting::VetError;
+use crate::vetting::error::VetError;
+use crate::vetting::turn::wrap_angle;
 use gaitlab_boat::BoatModel;
 use gaitlab_core::action::Command;
 use gaitlab_core::body::{Body, Pose};

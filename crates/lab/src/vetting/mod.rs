@@ -11,25 +11,30 @@
 //!
 //! Files: `settings` (what to vet, on which robot), `report` (the report and the step
 //! log), `prediction` (the boat's per-move error along the trials), `run` (the trials and
-//! their scores), `write` (the files), `trace` (the replay traces and page,
-//! docs/replay.md). Dependencies run one way: write, run -> prediction
-//! -> report -> settings.
+//! their scores), `cycle` (the cycle screen), `turn` (wrapped angles and total turns),
+//! `error` (why a rule set could not be vetted), `write` (the files), `trace` (the replay
+//! traces and page, docs/replay.md). Dependencies run one way, each file also using
+//! those further down (.ci/check-circles): {write -> trace, run -> prediction} -> report
+//! -> {settings, cycle} -> {error, turn}.
 
 pub mod cycle;
+pub mod error;
 pub mod prediction;
 pub mod report;
 pub mod run;
 pub mod settings;
 pub mod trace;
+pub mod turn;
 pub mod write;
 
 pub use cycle::{Arc, CycleScreen};
+pub use error::VetError;
 pub use prediction::boat_prediction;
 pub use report::{
     BoatPrediction, ContactStats, TrialFrames, TrialReport, Verdict, VetParameters, VetReport,
     VetStep, Vetting,
 };
-pub use run::{vet, vet_with_boat, VetError};
+pub use run::{vet, vet_with_boat};
 pub use settings::{VetSettings, SCHEMA, VERDICT_RULE};
 pub use trace::{read_traces, write_traces, TraceError, TRACE_SCHEMA};
 pub use write::write_vetting;

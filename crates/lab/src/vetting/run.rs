@@ -7,11 +7,13 @@ use rand_chacha::ChaCha8Rng;
 use crate::provenance::{sha256_hex, Hashed};
 use crate::ruleset::RuleSetFile;
 use crate::vetting::cycle;
+use crate::vetting::error::VetError;
 use crate::vetting::prediction::boat_prediction;
 use crate::vetting::report::{
     ContactStats, TrialFrames, TrialReport, Verdict, VetParameters, VetReport, VetStep, Vetting,
 };
 use crate::vetting::settings::{VetSettings, SCHEMA, VERDICT_RULE};
+use crate::vetting::turn::total_turn;
 use gaitlab_boat::BoatParams;
 use gaitlab_core::action::{Command, N_LEGS};
 use gaitlab_core::body::{Body, Observation, Pose};
@@ -19,17 +21,6 @@ use gaitlab_core::task::TaskParams;
 use gaitlab_lcs::episode::run_episode_until;
 use gaitlab_physics::{CommandOutcome, PhysicsError, PhysicsModel};
 use rayon::prelude::*;
-
-/// Why a rule set could not be vetted.
-#[derive(Debug, thiserror::Error)]
-pub enum VetError {
-    #[error("invalid vetting settings: {0}")]
-    Settings(String),
-    #[error("invalid rule set: {0}")]
-    RuleSet(String),
-    #[error(transparent)]
-    Physics(#[from] PhysicsError),
-}
 
 /// Records every observation the physics model reports, with its outcome.
 struct Recorder<'a> {
@@ -244,24 +235,6 @@ fn run_trial(
     Ok((report, steps, frames))
 }
 
-/// The unwrapped change of a sequence of headings (rad, each reported within ±π): the
-/// sum of the successive differences, each wrapped to (−π, π]. No command turns the
-/// robot half a revolution, so this is the turn it made.
-pub(crate) fn total_turn(headings: &[f64]) -> f64 {
-    headings.windows(2).map(|w| wrap_angle(w[1] - w[0])).sum()
-}
-
-/// An angle wrapped to (−π, π].
-pub(crate) fn wrap_angle(a: f64) -> f64 {
-    let tau = std::f64::consts::TAU;
-    let w = a - tau * (a / tau).round();
-    if w <= -std::f64::consts::PI {
-        w + tau
-    } else {
-        w
-    }
-}
-
 /// Score one trial from its step log.
 fn trial_report(
     trial: usize,
@@ -362,29 +335,5 @@ fn trial_report(
         max_lateral_deviation_m,
         simulated_time_s,
         rules_at_end: rec.rules,
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use std::f64::consts::PI;
-
-    #[test]
-    fn the_total_turn_unwraps_a_circle_that_the_end_heading_hides() {
-        // Two full turns left in 10° steps, each heading reported within ±180°.
-        let headings: Vec<f64> = (0..=72)
-            .map(|i| wrap_angle((10.0 * i as f64).to_radians()))
-            .collect();
-        assert!(headings.iter().all(|h| h.abs() <= PI));
-        assert!((total_turn(&headings).to_degrees() - 720.0).abs() < 1e-9);
-        // A right turn through the ±180° seam: +170° to −170° is +20°, not −340°.
-        let seam = [170f64.to_radians(), (-170f64).to_radians()];
-        assert!((total_turn(&seam).to_degrees() - 20.0).abs() < 1e-9);
-        let back = [(-170f64).to_radians(), 170f64.to_radians()];
-        assert!((total_turn(&back).to_degrees() + 20.0).abs() < 1e-9);
-        assert_eq!(wrap_angle(PI), PI);
-        assert_eq!(wrap_angle(-PI), PI);
-        assert!((wrap_angle(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-12);
     }
 }
