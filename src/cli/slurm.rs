@@ -1,17 +1,20 @@
 //! `gaitlab experiment FILE --slurm`: the experiment as a Slurm job array whose tasks run
 //! its shards (and a second one for sweep and family units), and a merge job after them
 //! (docs/cluster.md). Writes the scripts into `--out`'s `slurm/`, and with `--submit`
-//! submits them; the scripts themselves are built by the lab
-//! (`gaitlab_experiment::slurm`).
+//! runs the `sbatch` commands that submit them; the scripts and those commands are built
+//! by the library (`gaitlab_experiment::slurm`).
 
 use std::path::{Path, PathBuf};
+use std::process::Command;
 
 use anyhow::{Context, Result};
 use clap::Args;
 
 use super::experiment::{ExperimentArgs, Seeds};
 use gaitlab_experiment::resume::{self, Entry};
-use gaitlab_experiment::slurm::{self, Scripts, ShardUnits, SlurmJob, DEFAULT_CPUS_PER_TASK};
+use gaitlab_experiment::slurm::{
+    self, Scripts, ShardUnits, SlurmError, SlurmJob, Submission, Submitted, DEFAULT_CPUS_PER_TASK,
+};
 use gaitlab_experiment::ExperimentFile;
 
 /// The flags of `experiment --slurm`.
@@ -101,6 +104,18 @@ fn submit_commands(scripts: &Scripts) -> String {
     )
 }
 
+/// Submit `scripts` with `sbatch`, each after every task of the one before has succeeded.
+fn submit(sbatch: &Path, scripts: &Scripts) -> Result<Submitted, SlurmError> {
+    let mut submission = Submission::new(sbatch.to_path_buf(), scripts);
+    while let Some(c) = submission.next_command() {
+        let run = Command::new(&c.program).args(&c.args).output();
+        submission.submitted(c.job_id(run)?);
+    }
+    Ok(submission
+        .finished()
+        .expect("every script is submitted once there is no next command"))
+}
+
 /// Write (and with --submit, submit) the job array of `exp`, the experiment as this
 /// command line runs it, into `out`.
 pub fn run(a: &ExperimentArgs, exp: &ExperimentFile, out: &Path) -> Result<()> {
@@ -134,10 +149,7 @@ pub fn run(a: &ExperimentArgs, exp: &ExperimentFile, out: &Path) -> Result<()> {
     slurm::check_out(&out)?;
     let sbatch = if s.submit {
         let path = std::env::var_os("PATH");
-        Some(
-            slurm::find_on_path("sbatch", path.as_deref())
-                .ok_or(slurm::SlurmError::SbatchMissing)?,
-        )
+        Some(slurm::find_on_path("sbatch", path.as_deref()).ok_or(SlurmError::SbatchMissing)?)
     } else {
         None
     };
@@ -171,14 +183,7 @@ pub fn run(a: &ExperimentArgs, exp: &ExperimentFile, out: &Path) -> Result<()> {
             String::new()
         }
     );
-    for p in [
-        Some(&scripts.shards),
-        scripts.sweep_family.as_ref(),
-        Some(&scripts.merge),
-    ]
-    .into_iter()
-    .flatten()
-    {
+    for p in scripts.in_order() {
         say!("  {}", p.display());
     }
     let Some(sbatch) = sbatch else {
@@ -188,7 +193,7 @@ pub fn run(a: &ExperimentArgs, exp: &ExperimentFile, out: &Path) -> Result<()> {
         );
         return Ok(());
     };
-    let ids = slurm::submit(sbatch.as_os_str(), &scripts)?;
+    let ids = submit(&sbatch, &scripts)?;
     let second = match &ids.sweep_family {
         Some(id) => format!(", the second array as job {id}"),
         None => String::new(),
@@ -209,7 +214,7 @@ pub fn run(a: &ExperimentArgs, exp: &ExperimentFile, out: &Path) -> Result<()> {
 
 #[cfg(test)]
 mod tests {
-    use super::seeds_arg;
+    use super::*;
 
     #[test]
     fn seeds_come_back_as_ranges_in_their_order() {
@@ -218,5 +223,60 @@ mod tests {
         assert_eq!(seeds_arg(&[3, 2, 1]), "3,2,1");
         assert_eq!(seeds_arg(&[u64::MAX]), u64::MAX.to_string());
         assert_eq!(seeds_arg(&[]), "");
+    }
+
+    /// A stand-in for sbatch in `dir`: a shell script that logs its arguments to
+    /// `dir/calls` and then runs `body`. Only this test runs processes in this binary's
+    /// tests: none is forked while the script is open for writing (ETXTBSY).
+    #[cfg(unix)]
+    fn fake_sbatch(dir: &Path, body: &str) -> PathBuf {
+        use std::os::unix::fs::PermissionsExt;
+        let p = dir.join("sbatch");
+        let log = dir.join("calls");
+        let script = format!("#!/bin/sh\necho \"$@\" >> '{}'\n{body}\n", log.display());
+        std::fs::write(&p, script).unwrap();
+        std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o755)).unwrap();
+        p
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn submit_runs_each_sbatch_after_the_one_before_and_names_its_failures() {
+        let dir = tempfile::tempdir().unwrap();
+        let scripts = |sweep_family: bool| Scripts {
+            shards: "/d/s.sbatch".into(),
+            sweep_family: sweep_family.then(|| "/d/f.sbatch".into()),
+            merge: "/d/m.sbatch".into(),
+        };
+        // A job id from the script's name; the merge's with a cluster.
+        let fake = fake_sbatch(
+            dir.path(),
+            "case \"$*\" in *s.sbatch) echo 77 ;; *f.sbatch) echo 78 ;; *) echo '79;c1' ;; esac",
+        );
+        assert_eq!(submit(&fake, &scripts(false)).unwrap().ids(), "77,79");
+        assert_eq!(submit(&fake, &scripts(true)).unwrap().ids(), "77,78,79");
+        let calls = std::fs::read_to_string(dir.path().join("calls")).unwrap();
+        assert_eq!(
+            calls,
+            "--parsable /d/s.sbatch\n--parsable --dependency=afterok:77 /d/m.sbatch\n\
+             --parsable /d/s.sbatch\n--parsable --dependency=afterok:77 /d/f.sbatch\n\
+             --parsable --dependency=afterok:78 /d/m.sbatch\n"
+        );
+
+        let missing = dir.path().join("no-such-sbatch");
+        let e = submit(&missing, &scripts(false)).unwrap_err();
+        assert!(matches!(e, SlurmError::SbatchMissing), "{e}");
+        let fake = fake_sbatch(
+            dir.path(),
+            "echo 'sbatch: error: invalid partition' >&2; exit 1",
+        );
+        let e = submit(&fake, &scripts(true)).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "sbatch /d/s.sbatch failed (exit status: 1): sbatch: error: invalid partition"
+        );
+        let fake = fake_sbatch(dir.path(), "echo 'Submitted batch job'");
+        let e = submit(&fake, &scripts(false)).unwrap_err().to_string();
+        assert!(e.contains("not a job id"), "{e}");
     }
 }

@@ -3,12 +3,14 @@
 //! vet every rule set (sweep values, family robots), a second array that runs the same
 //! shards again once every seed is learned (a shard leaves those units pending until
 //! then: `part.rs`); and the merge job (`--merge`) after the last array. Writing the
-//! scripts, and submitting them chained with `--dependency=afterok`. The scripts are plain
-//! text built here from a [`SlurmJob`], so that what a cluster runs is tested without one.
+//! scripts, and the `sbatch` commands that submit them chained with
+//! `--dependency=afterok` (the binary runs them: this crate starts no process). The
+//! scripts are plain text built here from a [`SlurmJob`], so that what a cluster runs is
+//! tested without one.
 //!
 //! Files: `checks` (the flags' values, the array's size), `quote` (words for the shell
 //! and for `#SBATCH` lines), `script` (the scripts and their writing), `submit` (the
-//! `sbatch` commands), `job_id` (what `sbatch --parsable` prints).
+//! `sbatch` commands), `job_id` (what `sbatch --parsable` gives back).
 
 mod checks;
 mod job_id;
@@ -27,7 +29,7 @@ pub use checks::{
 pub use job_id::parse_job_id;
 pub use quote::shell_quote;
 pub use script::{Scripts, SlurmJob, MERGE_SCRIPT, SHARDS_SCRIPT, SLURM_DIR, SWEEP_FAMILY_SCRIPT};
-pub use submit::{find_on_path, submit, Submitted};
+pub use submit::{find_on_path, SbatchCommand, Submission, Submitted};
 
 #[derive(Debug, thiserror::Error)]
 pub enum SlurmError {
@@ -53,8 +55,3 @@ pub enum SlurmError {
 fn flag(flag: &'static str, message: String) -> SlurmError {
     SlurmError::Flag { flag, message }
 }
-
-/// Tests that write an executable and run a process take this lock: a child forked by
-/// another test while a script is open for writing would make its exec fail (ETXTBSY).
-#[cfg(test)]
-static SPAWN: std::sync::Mutex<()> = std::sync::Mutex::new(());

@@ -49,12 +49,10 @@ pub(super) fn path_word(path: &Path) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::slurm::SPAWN;
     use std::process::Command;
 
     #[test]
     fn shell_quoting_survives_a_real_shell() {
-        let _lock = SPAWN.lock().unwrap_or_else(|e| e.into_inner());
         for word in [
             "plain",
             "with space",

@@ -1,7 +1,7 @@
 //! The scripts: the first job array, the second one for sweep and family units, the merge
 //! job, as text built from a [`SlurmJob`], and their writing into `out/slurm/`.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use super::quote::{output_pattern, path_word, sbatch_quote, shell_quote};
 use super::SlurmError;
@@ -222,6 +222,16 @@ pub struct Scripts {
     pub shards: PathBuf,
     pub sweep_family: Option<PathBuf>,
     pub merge: PathBuf,
+}
+
+impl Scripts {
+    /// Every script, in the order they run.
+    pub fn in_order(&self) -> Vec<&Path> {
+        let mut scripts = vec![self.shards.as_path()];
+        scripts.extend(self.sweep_family.as_deref());
+        scripts.push(&self.merge);
+        scripts
+    }
 }
 
 #[cfg(test)]

@@ -1,11 +1,85 @@
-//! Submitting the scripts with `sbatch`, each after every task of the one before has
-//! succeeded.
+//! Submitting the scripts: the `sbatch` commands to run, one at a time, each after every
+//! task of the script before has succeeded (`--dependency=afterok:ID`, with the ID sbatch
+//! gave for that one). Nothing here runs a process: the caller runs each command and gives
+//! back the job id it got.
 
-use std::ffi::OsStr;
+use std::ffi::{OsStr, OsString};
+use std::io;
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::Output;
 
-use super::{parse_job_id, Scripts, SlurmError};
+use super::{job_id, Scripts, SlurmError};
+
+/// One `sbatch` to run: `program` with `args`, in the caller's working directory and
+/// environment (the scripts `cd` into the output directory themselves).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SbatchCommand {
+    pub program: PathBuf,
+    pub args: Vec<OsString>,
+    /// The script it submits (the last of `args`), which its errors name.
+    pub script: PathBuf,
+}
+
+impl SbatchCommand {
+    /// The job id from what running this command gave (`Command::output`'s result).
+    pub fn job_id(&self, run: io::Result<Output>) -> Result<String, SlurmError> {
+        job_id::job_id(&self.script, run)
+    }
+}
+
+/// A submission under way: the scripts in the order they run, and the job ids of those
+/// submitted so far, which the next command depends on.
+#[derive(Clone, Debug)]
+pub struct Submission {
+    program: PathBuf,
+    scripts: Scripts,
+    ids: Vec<String>,
+}
+
+impl Submission {
+    /// The submission of `scripts` with `program`, the sbatch to run ([`find_on_path`]).
+    pub fn new(program: PathBuf, scripts: &Scripts) -> Self {
+        Submission {
+            program,
+            scripts: scripts.clone(),
+            ids: Vec::new(),
+        }
+    }
+
+    /// The next command to run: `sbatch --parsable` (it prints the job id), after the
+    /// job before if there is one; `None` once every script is submitted.
+    pub fn next_command(&self) -> Option<SbatchCommand> {
+        let script = self.scripts.in_order().get(self.ids.len())?.to_path_buf();
+        let mut args = vec![OsString::from("--parsable")];
+        if let Some(id) = self.ids.last() {
+            args.push(format!("--dependency=afterok:{id}").into());
+        }
+        args.push(script.clone().into_os_string());
+        Some(SbatchCommand {
+            program: self.program.clone(),
+            args,
+            script,
+        })
+    }
+
+    /// The job id sbatch gave for the command [`Submission::next_command`] returned.
+    pub fn submitted(&mut self, id: String) {
+        self.ids.push(id);
+    }
+
+    /// The job ids, once every script is submitted.
+    pub fn finished(&self) -> Option<Submitted> {
+        let ids = &self.ids;
+        if ids.len() != self.scripts.in_order().len() {
+            return None;
+        }
+        Some(Submitted {
+            shards: ids[0].clone(),
+            sweep_family: self.scripts.sweep_family.as_ref().map(|_| ids[1].clone()),
+            merge: ids[ids.len() - 1].clone(),
+        })
+    }
+}
 
 /// The job ids of a submission.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -45,74 +119,9 @@ fn is_executable(p: &Path) -> bool {
     p.is_file()
 }
 
-/// Run `sbatch --parsable ARGS SCRIPT` and return the job id.
-fn sbatch(program: &OsStr, args: &[String], script: &Path) -> Result<String, SlurmError> {
-    let output = Command::new(program)
-        .arg("--parsable")
-        .args(args)
-        .arg(script)
-        .output()
-        .map_err(|e| match e.kind() {
-            std::io::ErrorKind::NotFound => SlurmError::SbatchMissing,
-            _ => SlurmError::SbatchFailed {
-                script: script.to_path_buf(),
-                status: "did not start".into(),
-                stderr: e.to_string(),
-            },
-        })?;
-    let stdout = String::from_utf8_lossy(&output.stdout);
-    if !output.status.success() {
-        return Err(SlurmError::SbatchFailed {
-            script: script.to_path_buf(),
-            status: output.status.to_string(),
-            stderr: String::from_utf8_lossy(&output.stderr).trim().to_string(),
-        });
-    }
-    parse_job_id(&stdout).ok_or_else(|| SlurmError::NoJobId {
-        script: script.to_path_buf(),
-        stdout: stdout.trim().to_string(),
-    })
-}
-
-/// Submit the scripts, each after every task of the one before has succeeded. `program`
-/// is the sbatch to run ([`find_on_path`]).
-pub fn submit(program: &OsStr, scripts: &Scripts) -> Result<Submitted, SlurmError> {
-    let after = |id: &str| vec![format!("--dependency=afterok:{id}")];
-    let shards = sbatch(program, &[], &scripts.shards)?;
-    let sweep_family = match &scripts.sweep_family {
-        Some(p) => Some(sbatch(program, &after(&shards), p)?),
-        None => None,
-    };
-    let last = sweep_family.as_deref().unwrap_or(&shards);
-    let merge = sbatch(program, &after(last), &scripts.merge)?;
-    Ok(Submitted {
-        shards,
-        sweep_family,
-        merge,
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::slurm::SPAWN;
-
-    /// A stand-in for sbatch: a shell script that logs its arguments and answers `out`.
-    #[cfg(unix)]
-    fn fake_sbatch(dir: &Path, body: &str) -> PathBuf {
-        use std::os::unix::fs::PermissionsExt;
-        let p = dir.join("sbatch");
-        std::fs::write(
-            &p,
-            format!(
-                "#!/bin/sh\necho \"$@\" >> {}/calls\n{body}\n",
-                dir.display()
-            ),
-        )
-        .unwrap();
-        std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o755)).unwrap();
-        p
-    }
 
     fn scripts(sweep_family: bool) -> Scripts {
         Scripts {
@@ -122,17 +131,35 @@ mod tests {
         }
     }
 
-    #[cfg(unix)]
+    /// Every command of a submission, given `ids` for their job ids in turn; and what
+    /// it then says was submitted.
+    fn drive(scripts: &Scripts, ids: &[&str]) -> (Vec<String>, Option<Submitted>) {
+        let mut s = Submission::new("/bin/sbatch".into(), scripts);
+        let mut calls = Vec::new();
+        for id in ids {
+            let Some(c) = s.next_command() else { break };
+            assert_eq!(c.program, Path::new("/bin/sbatch"));
+            assert_eq!(c.args.last(), Some(&c.script.clone().into_os_string()));
+            let args: Vec<&str> = c.args.iter().map(|a| a.to_str().unwrap()).collect();
+            calls.push(args.join(" "));
+            assert_eq!(s.finished(), None, "finished before the last script");
+            s.submitted(id.to_string());
+        }
+        assert_eq!(s.next_command(), None);
+        (calls, s.finished())
+    }
+
     #[test]
-    fn submit_chains_each_script_after_the_one_before() {
-        let _lock = SPAWN.lock().unwrap_or_else(|e| e.into_inner());
-        let dir = tempfile::tempdir().unwrap();
-        // A job id from the script's name; the merge's with a cluster.
-        let fake = fake_sbatch(
-            dir.path(),
-            "case \"$*\" in *s.sbatch) echo 77 ;; *f.sbatch) echo 78 ;; *) echo '79;c1' ;; esac",
+    fn each_script_is_submitted_after_the_one_before() {
+        let (calls, ids) = drive(&scripts(false), &["77", "79"]);
+        assert_eq!(
+            calls,
+            [
+                "--parsable /d/s.sbatch",
+                "--parsable --dependency=afterok:77 /d/m.sbatch"
+            ]
         );
-        let ids = submit(fake.as_os_str(), &scripts(false)).unwrap();
+        let ids = ids.unwrap();
         assert_eq!(
             ids,
             Submitted {
@@ -142,52 +169,29 @@ mod tests {
             }
         );
         assert_eq!(ids.ids(), "77,79");
-        let ids = submit(fake.as_os_str(), &scripts(true)).unwrap();
-        assert_eq!(ids.sweep_family.as_deref(), Some("78"));
-        assert_eq!(ids.ids(), "77,78,79");
-        let calls = std::fs::read_to_string(dir.path().join("calls")).unwrap();
+        let (calls, ids) = drive(&scripts(true), &["77", "78", "79"]);
         assert_eq!(
             calls,
-            "--parsable /d/s.sbatch\n--parsable --dependency=afterok:77 /d/m.sbatch\n\
-             --parsable /d/s.sbatch\n--parsable --dependency=afterok:77 /d/f.sbatch\n\
-             --parsable --dependency=afterok:78 /d/m.sbatch\n"
+            [
+                "--parsable /d/s.sbatch",
+                "--parsable --dependency=afterok:77 /d/f.sbatch",
+                "--parsable --dependency=afterok:78 /d/m.sbatch"
+            ]
         );
-    }
-
-    #[cfg(unix)]
-    #[test]
-    fn sbatch_missing_failing_or_mute_is_named() {
-        let _lock = SPAWN.lock().unwrap_or_else(|e| e.into_inner());
-        let dir = tempfile::tempdir().unwrap();
-        let missing = dir.path().join("no-such-sbatch");
-        let e = submit(missing.as_os_str(), &scripts(false)).unwrap_err();
-        assert!(matches!(e, SlurmError::SbatchMissing), "{e}");
-        assert!(e.to_string().contains("sbatch not found on PATH"));
-        let fake = fake_sbatch(
-            dir.path(),
-            "echo 'sbatch: error: invalid partition' >&2; exit 1",
-        );
-        let e = submit(fake.as_os_str(), &scripts(false))
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("/d/s.sbatch") && e.contains("invalid partition"),
-            "{e}"
-        );
-        let fake = fake_sbatch(dir.path(), "echo 'Submitted batch job'");
-        let e = submit(fake.as_os_str(), &scripts(false))
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("not a job id"), "{e}");
+        let ids = ids.unwrap();
+        assert_eq!(ids.sweep_family.as_deref(), Some("78"));
+        assert_eq!(ids.ids(), "77,78,79");
     }
 
     #[cfg(unix)]
     #[test]
     fn sbatch_is_found_on_path_only_when_executable() {
-        let _lock = SPAWN.lock().unwrap_or_else(|e| e.into_inner());
+        use std::os::unix::fs::PermissionsExt;
         let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
         std::fs::write(a.path().join("sbatch"), "not executable").unwrap();
-        let fake = fake_sbatch(b.path(), "echo 1");
+        let fake = b.path().join("sbatch");
+        std::fs::write(&fake, "#!/bin/sh\necho 1\n").unwrap();
+        std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
         let path = std::env::join_paths([a.path(), b.path()]).unwrap();
         assert_eq!(find_on_path("sbatch", Some(&path)), Some(fake));
         let path = std::env::join_paths([a.path()]).unwrap();
