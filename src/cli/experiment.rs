@@ -9,6 +9,7 @@ use std::time::Instant;
 use anyhow::Result;
 use clap::Args;
 
+use super::args::Seeds;
 use super::common::{set_help, QuietArgs};
 use super::progress::{progress, style, Ticker};
 use super::signals;
@@ -52,7 +53,7 @@ pub struct ExperimentArgs {
     pub boat_params: Option<PathBuf>,
     /// Run these seeds instead of the file's `seeds`: a range `11-40`, a list `1,4,7`,
     /// or both `1-3,9`. The outputs record them as the file's seeds would be.
-    #[arg(long, value_name = "SEEDS", value_parser = parse_seeds)]
+    #[arg(long, value_name = "SEEDS")]
     pub seeds: Option<Seeds>,
     /// Run only part K of N of the work (1 <= K <= N): the units numbered round-robin,
     /// seeds' learning and vetting, then sweep values and family robots (docs/cluster.md),
@@ -73,44 +74,6 @@ pub struct ExperimentArgs {
     /// `--slurm` and its flags (src/cli/slurm.rs).
     #[command(flatten)]
     pub slurm: super::slurm::SlurmArgs,
-}
-
-/// The seeds of `--seeds`, in the order given.
-#[derive(Clone, Debug)]
-pub struct Seeds(pub Vec<u64>);
-
-/// `--seeds`: comma-separated seeds and inclusive ranges `A-B`, each seed once.
-fn parse_seeds(text: &str) -> Result<Seeds, String> {
-    let mut seeds = Vec::new();
-    for part in text.split(',').map(str::trim) {
-        let number = |s: &str| {
-            s.trim()
-                .parse::<u64>()
-                .map_err(|_| format!("{s:?} is not a seed (a whole number ≥ 0) in {text:?}"))
-        };
-        match part.split_once('-') {
-            Some((a, b)) => {
-                let (a, b) = (number(a)?, number(b)?);
-                if a > b {
-                    return Err(format!("range {part:?} runs backwards"));
-                }
-                if b - a >= MAX_SEEDS {
-                    return Err(format!("range {part:?} has more than {MAX_SEEDS} seeds"));
-                }
-                seeds.extend(a..=b);
-            }
-            None => seeds.push(number(part)?),
-        }
-        if seeds.len() as u64 > MAX_SEEDS {
-            return Err(format!("more than {MAX_SEEDS} seeds"));
-        }
-    }
-    let mut sorted = seeds.clone();
-    sorted.sort_unstable();
-    if let Some(w) = sorted.windows(2).find(|w| w[0] == w[1]) {
-        return Err(format!("seed {} is given twice", w[0]));
-    }
-    Ok(Seeds(seeds))
 }
 
 /// The command line that continues this run: this one, with `--resume`.
@@ -166,9 +129,6 @@ fn listed(out: &Path, dirs: &[PathBuf]) -> String {
     }
     names.join(", ")
 }
-
-/// Most seeds one `--seeds` may name (each is a learning run and its vettings).
-const MAX_SEEDS: u64 = 10_000;
 
 pub fn run(a: ExperimentArgs) -> Result<()> {
     let mut exp = ExperimentFile::load(&a.file)?;

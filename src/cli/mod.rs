@@ -17,6 +17,7 @@ macro_rules! say {
     }};
 }
 
+mod args;
 mod boat;
 mod calibrate;
 mod common;

@@ -10,7 +10,7 @@ use std::process::Command;
 use anyhow::{Context, Result};
 use clap::Args;
 
-use super::experiment::{ExperimentArgs, Seeds};
+use super::experiment::ExperimentArgs;
 use gaitlab_experiment::resume::{self, Entry};
 use gaitlab_experiment::slurm::{
     self, Scripts, ShardUnits, SlurmError, SlurmJob, Submission, Submitted, DEFAULT_CPUS_PER_TASK,
@@ -45,26 +45,6 @@ pub struct SlurmArgs {
     pub submit: bool,
 }
 
-/// `--seeds` as the command line gives them back: runs of consecutive seeds as ranges,
-/// in the order given (the order is part of the experiment).
-pub fn seeds_arg(seeds: &[u64]) -> String {
-    let mut parts = Vec::new();
-    let mut i = 0;
-    while i < seeds.len() {
-        let mut j = i;
-        while j + 1 < seeds.len() && seeds[j].checked_add(1) == Some(seeds[j + 1]) {
-            j += 1;
-        }
-        parts.push(if j > i {
-            format!("{}-{}", seeds[i], seeds[j])
-        } else {
-            seeds[i].to_string()
-        });
-        i = j + 1;
-    }
-    parts.join(",")
-}
-
 fn absolute(path: &Path, what: &str) -> Result<PathBuf> {
     std::path::absolute(path).with_context(|| format!("{what} {}", path.display()))
 }
@@ -72,8 +52,8 @@ fn absolute(path: &Path, what: &str) -> Result<PathBuf> {
 /// The flags given to this run that change the experiment, for the shards' command line.
 fn experiment_args(a: &ExperimentArgs) -> Result<Vec<String>> {
     let mut args = Vec::new();
-    if let Some(Seeds(seeds)) = &a.seeds {
-        args.extend(["--seeds".to_string(), seeds_arg(seeds)]);
+    if let Some(seeds) = &a.seeds {
+        args.extend(["--seeds".to_string(), seeds.to_string()]);
     }
     for s in &a.set {
         args.extend(["--set".to_string(), s.clone()]);
@@ -215,15 +195,6 @@ pub fn run(a: &ExperimentArgs, exp: &ExperimentFile, out: &Path) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn seeds_come_back_as_ranges_in_their_order() {
-        assert_eq!(seeds_arg(&[1, 2, 3, 9]), "1-3,9");
-        assert_eq!(seeds_arg(&[11, 12, 13, 5, 7, 8]), "11-13,5,7-8");
-        assert_eq!(seeds_arg(&[3, 2, 1]), "3,2,1");
-        assert_eq!(seeds_arg(&[u64::MAX]), u64::MAX.to_string());
-        assert_eq!(seeds_arg(&[]), "");
-    }
 
     /// A stand-in for sbatch in `dir`: a shell script that logs its arguments to
     /// `dir/calls` and then runs `body`. Only this test runs processes in this binary's

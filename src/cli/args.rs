@@ -1,0 +1,163 @@
+//! The flags several commands share: `--seeds`, a list of seeds read from and written
+//! back to the command line (an experiment, and the shards `--slurm` runs of it).
+
+use std::fmt;
+use std::str::FromStr;
+
+/// Most seeds one `--seeds` may name (each is a learning run and its vettings).
+const MAX_SEEDS: u64 = 10_000;
+
+/// The seeds of `--seeds`, in the order given (the order is part of the experiment):
+/// comma-separated seeds and inclusive ranges `A-B`, each seed once. Written back with
+/// runs of consecutive seeds as ranges, so that `s.to_string().parse() == Ok(s)`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Seeds(pub Vec<u64>);
+
+impl FromStr for Seeds {
+    type Err = String;
+
+    fn from_str(text: &str) -> Result<Self, String> {
+        let mut seeds = Vec::new();
+        for part in text.split(',').map(str::trim) {
+            let number = |s: &str| {
+                s.trim()
+                    .parse::<u64>()
+                    .map_err(|_| format!("{s:?} is not a seed (a whole number ≥ 0) in {text:?}"))
+            };
+            match part.split_once('-') {
+                Some((a, b)) => {
+                    let (a, b) = (number(a)?, number(b)?);
+                    if a > b {
+                        return Err(format!("range {part:?} runs backwards"));
+                    }
+                    if b - a >= MAX_SEEDS {
+                        return Err(format!("range {part:?} has more than {MAX_SEEDS} seeds"));
+                    }
+                    seeds.extend(a..=b);
+                }
+                None => seeds.push(number(part)?),
+            }
+            if seeds.len() as u64 > MAX_SEEDS {
+                return Err(format!("more than {MAX_SEEDS} seeds"));
+            }
+        }
+        let mut sorted = seeds.clone();
+        sorted.sort_unstable();
+        if let Some(w) = sorted.windows(2).find(|w| w[0] == w[1]) {
+            return Err(format!("seed {} is given twice", w[0]));
+        }
+        Ok(Seeds(seeds))
+    }
+}
+
+impl fmt::Display for Seeds {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let seeds = &self.0;
+        let mut i = 0;
+        while i < seeds.len() {
+            let mut j = i;
+            while j + 1 < seeds.len() && seeds[j].checked_add(1) == Some(seeds[j + 1]) {
+                j += 1;
+            }
+            if i > 0 {
+                f.write_str(",")?;
+            }
+            if j > i {
+                write!(f, "{}-{}", seeds[i], seeds[j])?;
+            } else {
+                write!(f, "{}", seeds[i])?;
+            }
+            i = j + 1;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn seeds(text: &str) -> Vec<u64> {
+        text.parse::<Seeds>().unwrap().0
+    }
+
+    fn refused(text: &str) -> String {
+        text.parse::<Seeds>().unwrap_err()
+    }
+
+    #[test]
+    fn seeds_ranges_and_lists_in_their_order() {
+        assert_eq!(seeds("1-3,9"), [1, 2, 3, 9]);
+        assert_eq!(seeds("7"), [7]);
+        assert_eq!(seeds("3,2,1"), [3, 2, 1]);
+        assert_eq!(seeds(" 1 , 2 - 3 "), [1, 2, 3]);
+        assert_eq!(seeds("5-5"), [5]);
+        assert_eq!(seeds("0-9999").len(), 10_000);
+        assert_eq!(seeds("18446744073709551615"), [u64::MAX]);
+    }
+
+    #[test]
+    fn bad_seeds_are_refused_saying_why() {
+        for (text, message) in [
+            ("", r#""" is not a seed (a whole number ≥ 0) in """#),
+            ("a", r#""a" is not a seed (a whole number ≥ 0) in "a""#),
+            ("1,,2", r#""" is not a seed (a whole number ≥ 0) in "1,,2""#),
+            ("1-", r#""" is not a seed (a whole number ≥ 0) in "1-""#),
+            ("-1", r#""" is not a seed (a whole number ≥ 0) in "-1""#),
+            (
+                "1-2-3",
+                r#""2-3" is not a seed (a whole number ≥ 0) in "1-2-3""#,
+            ),
+            (
+                "18446744073709551616",
+                r#""18446744073709551616" is not a seed (a whole number ≥ 0) in "18446744073709551616""#,
+            ),
+            ("3-1", r#"range "3-1" runs backwards"#),
+            ("1-10001", r#"range "1-10001" has more than 10000 seeds"#),
+            ("1-5000,5001-10001", "more than 10000 seeds"),
+            ("1,2,1", "seed 1 is given twice"),
+            ("2,1-3", "seed 2 is given twice"),
+        ] {
+            assert_eq!(refused(text), message, "{text:?}");
+        }
+    }
+
+    #[test]
+    fn seeds_come_back_as_ranges_in_their_order() {
+        let text = |s: &[u64]| Seeds(s.to_vec()).to_string();
+        assert_eq!(text(&[1, 2, 3, 9]), "1-3,9");
+        assert_eq!(text(&[11, 12, 13, 5, 7, 8]), "11-13,5,7-8");
+        assert_eq!(text(&[3, 2, 1]), "3,2,1");
+        assert_eq!(
+            text(&[u64::MAX - 1, u64::MAX]),
+            format!("{}-{}", u64::MAX - 1, u64::MAX)
+        );
+        assert_eq!(text(&[u64::MAX]), u64::MAX.to_string());
+        assert_eq!(text(&[]), "");
+    }
+
+    #[test]
+    fn written_seeds_read_back_the_same() {
+        // Every subset of 0..10, ascending and descending, and some given forms.
+        let mut cases: Vec<Seeds> = (0u32..1 << 10)
+            .filter(|m| *m != 0)
+            .flat_map(|m| {
+                let up: Vec<u64> = (0..10).filter(|b| m >> b & 1 == 1).collect();
+                let down = up.iter().rev().copied().collect();
+                [Seeds(up), Seeds(down)]
+            })
+            .collect();
+        for text in [
+            "1-3,9",
+            " 4 , 2-3 ",
+            "11-13,5,7-8",
+            "0-9999",
+            "18446744073709551615",
+        ] {
+            cases.push(text.parse().unwrap());
+        }
+        for s in cases {
+            assert_eq!(s.to_string().parse::<Seeds>(), Ok(s.clone()), "{s}");
+        }
+    }
+}
