@@ -15,7 +15,7 @@ use super::progress::{progress, style, Ticker};
 use super::signals;
 use gaitlab_experiment::resume::Entry;
 use gaitlab_experiment::{self as experiment, ExperimentFile};
-use gaitlab_experiment::{comparison, resume, Part, Shard};
+use gaitlab_experiment::{comparison, resume, slurm, Part, Shard};
 use gaitlab_lab::calibration::params_file as boat_params;
 use gaitlab_physics::overrides::Overrides;
 
@@ -78,8 +78,12 @@ pub struct ExperimentArgs {
 
 /// The command line that continues this run: this one, with `--resume`.
 fn resume_command() -> String {
-    let mut args: Vec<String> = std::env::args().skip(1).collect();
-    // A shard or a merge is resumed by running it again.
+    resume_line(std::env::args().skip(1).collect())
+}
+
+/// `gaitlab ARGS`, with `--resume` unless given (or a shard or merge: resumed by running
+/// it again), each argument quoted for the shell.
+fn resume_line(mut args: Vec<String>) -> String {
     let again = ["--resume", "--merge"]
         .iter()
         .any(|f| args.iter().any(|a| a == f))
@@ -87,19 +91,7 @@ fn resume_command() -> String {
     if !again {
         args.push("--resume".into());
     }
-    let quoted: Vec<String> = args
-        .iter()
-        .map(|a| {
-            if !a.is_empty()
-                && a.chars()
-                    .all(|c| c.is_ascii_alphanumeric() || "-_./=,:+@".contains(c))
-            {
-                a.clone()
-            } else {
-                format!("'{}'", a.replace('\'', "'\\''"))
-            }
-        })
-        .collect();
+    let quoted: Vec<String> = args.iter().map(|a| slurm::shell_quote(a)).collect();
     format!("gaitlab {}", quoted.join(" "))
 }
 
@@ -252,4 +244,26 @@ pub fn run(a: ExperimentArgs) -> Result<()> {
         started.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::resume_line;
+
+    #[test]
+    fn the_resume_command_is_this_one_quoted_with_resume() {
+        let line = |args: &[&str]| resume_line(args.iter().map(|a| a.to_string()).collect());
+        assert_eq!(
+            line(&["experiment", "it's.toml", "--out", "a b", "--set", "x=$y"]),
+            r"gaitlab experiment 'it'\''s.toml' --out 'a b' --set 'x=$y' --resume"
+        );
+        assert_eq!(
+            line(&["experiment", "f.toml", "--out", "", "--resume"]),
+            "gaitlab experiment f.toml --out '' --resume"
+        );
+        assert_eq!(
+            line(&["experiment", "f.toml", "--shard", "1/2"]),
+            "gaitlab experiment f.toml --shard 1/2"
+        );
+    }
 }

@@ -3,8 +3,11 @@
 
 use std::path::Path;
 
-/// `text` as one word of a POSIX shell: bare when it is plainly safe, else in single
-/// quotes (inside which only `'` needs care: close, escaped quote, reopen).
+/// `text` as one argument word of a POSIX shell command (an argument, not the command
+/// name, where `a=b` would be an assignment): bare when it is all ASCII letters, digits
+/// and `-_./=,:+@%`, which sh gives no meaning there (`=` and `%` mean something only in
+/// an assignment and in `${x%y}`: XCU 2.2; Python's `shlex.quote` keeps the same set
+/// bare), else single-quoted. The scripts and the binary's printed commands use it.
 pub fn shell_quote(text: &str) -> String {
     let bare = !text.is_empty()
         && text
@@ -13,8 +16,14 @@ pub fn shell_quote(text: &str) -> String {
     if bare {
         text.to_string()
     } else {
-        format!("'{}'", text.replace('\'', r"'\''"))
+        single_quoted(text)
     }
+}
+
+/// `text` in single quotes, inside which the shell takes every character as it is but
+/// `'` (written: close, escaped quote, reopen).
+fn single_quoted(text: &str) -> String {
+    format!("'{}'", text.replace('\'', r"'\''"))
 }
 
 /// `text` as the value of an `#SBATCH` option: sbatch reads these lines itself, not a
@@ -43,13 +52,43 @@ pub(super) fn output_pattern(dir: &Path, pattern: &str) -> String {
 /// A path as one shell word, always single-quoted: the scripts read the same whatever
 /// the path holds.
 pub(super) fn path_word(path: &Path) -> String {
-    format!("'{}'", path.to_string_lossy().replace('\'', r"'\''"))
+    single_quoted(&path.to_string_lossy())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use std::process::Command;
+
+    #[test]
+    fn only_plainly_safe_words_are_left_bare() {
+        for (word, quoted) in [
+            ("plain", "plain"),
+            ("--seeds", "--seeds"),
+            ("friction=0.8", "friction=0.8"),
+            ("/a/b_c.toml", "/a/b_c.toml"),
+            ("1-3,9", "1-3,9"),
+            ("100%", "100%"),
+            ("a:b+c@d", "a:b+c@d"),
+            ("with space", "'with space'"),
+            ("it's", r"'it'\''s'"),
+            ("'", r"''\'''"),
+            ("$HOME", "'$HOME'"),
+            ("", "''"),
+            ("~", "'~'"),
+            ("#x", "'#x'"),
+            ("*", "'*'"),
+            ("a;b", "'a;b'"),
+            ("{a,b}", "'{a,b}'"),
+            ("a\\b", "'a\\b'"),
+            ("é", "'é'"),
+        ] {
+            assert_eq!(shell_quote(word), quoted, "{word:?}");
+        }
+        // A path is quoted even when it would be safe bare.
+        assert_eq!(path_word(Path::new("/d/plain")), "'/d/plain'");
+        assert_eq!(path_word(Path::new("/d/it's")), r"'/d/it'\''s'");
+    }
 
     #[test]
     fn shell_quoting_survives_a_real_shell() {
@@ -64,6 +103,11 @@ mod tests {
             "",
             "#x",
             "new\nline",
+            "100%",
+            "~",
+            "*",
+            "a=b",
+            "{a,b}",
         ] {
             let out = Command::new("sh")
                 .arg("-c")
