@@ -13,9 +13,11 @@ use super::args::Seeds;
 use super::common::{set_help, QuietArgs};
 use super::progress::{progress, style, Ticker};
 use super::signals;
+use super::slurm::{self, ExperimentLine, SlurmArgs};
 use gaitlab_experiment::resume::Entry;
+use gaitlab_experiment::slurm::shell_quote;
 use gaitlab_experiment::{self as experiment, ExperimentFile};
-use gaitlab_experiment::{comparison, resume, slurm, Part, Shard};
+use gaitlab_experiment::{comparison, resume, Part, Shard};
 use gaitlab_lab::calibration::params_file as boat_params;
 use gaitlab_physics::overrides::Overrides;
 
@@ -73,7 +75,7 @@ pub struct ExperimentArgs {
     pub progress: QuietArgs,
     /// `--slurm` and its flags (src/cli/slurm.rs).
     #[command(flatten)]
-    pub slurm: super::slurm::SlurmArgs,
+    pub slurm: SlurmArgs,
 }
 
 /// The command line that continues this run: this one, with `--resume`.
@@ -91,8 +93,31 @@ fn resume_line(mut args: Vec<String>) -> String {
     if !again {
         args.push("--resume".into());
     }
-    let quoted: Vec<String> = args.iter().map(|a| slurm::shell_quote(a)).collect();
+    let quoted: Vec<String> = args.iter().map(|a| shell_quote(a)).collect();
     format!("gaitlab {}", quoted.join(" "))
+}
+
+/// The experiment as `--slurm` passes it on to the jobs; the flags it cannot take
+/// refused.
+fn slurm_line(a: &ExperimentArgs) -> Result<ExperimentLine<'_>> {
+    // The jobs run the shards and the merge themselves, and continue a run begun in --out.
+    for (given, flag) in [
+        (a.shard.is_some(), "--shard"),
+        (a.merge, "--merge"),
+        (a.resume, "--resume"),
+    ] {
+        if given {
+            anyhow::bail!(
+                "--slurm with {flag}: the jobs it writes run every shard and the merge themselves, and a run begun in --out is continued without --resume (complete units are skipped); give --slurm without {flag}"
+            );
+        }
+    }
+    Ok(ExperimentLine {
+        file: &a.file,
+        seeds: a.seeds.as_ref(),
+        set: &a.set,
+        boat_params: a.boat_params.as_deref(),
+    })
 }
 
 /// The whole run's, or a part's, markdown table (`None` for a part).
@@ -136,7 +161,7 @@ pub fn run(a: ExperimentArgs) -> Result<()> {
         .clone()
         .unwrap_or_else(|| Path::new("results").join(&exp.name));
     if a.slurm.slurm {
-        return super::slurm::run(&a, &exp, &out);
+        return slurm::run(&a.slurm, &slurm_line(&a)?, &exp, &out);
     }
     let entry = match (a.shard, a.merge) {
         (Some(_), _) => Entry::Shard,

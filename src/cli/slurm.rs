@@ -10,7 +10,7 @@ use std::process::Command;
 use anyhow::{Context, Result};
 use clap::Args;
 
-use super::experiment::ExperimentArgs;
+use super::args::Seeds;
 use gaitlab_experiment::resume::{self, Entry};
 use gaitlab_experiment::slurm::{
     self, Scripts, ShardUnits, SlurmError, SlurmJob, Submission, Submitted, DEFAULT_CPUS_PER_TASK,
@@ -45,20 +45,29 @@ pub struct SlurmArgs {
     pub submit: bool,
 }
 
+/// The experiment as this command line gives it, which the jobs' command lines repeat:
+/// its file and the flags that change it (docs/decisions.md §10).
+pub struct ExperimentLine<'a> {
+    pub file: &'a Path,
+    pub seeds: Option<&'a Seeds>,
+    pub set: &'a [String],
+    pub boat_params: Option<&'a Path>,
+}
+
 fn absolute(path: &Path, what: &str) -> Result<PathBuf> {
     std::path::absolute(path).with_context(|| format!("{what} {}", path.display()))
 }
 
 /// The flags given to this run that change the experiment, for the shards' command line.
-fn experiment_args(a: &ExperimentArgs) -> Result<Vec<String>> {
+fn experiment_args(a: &ExperimentLine) -> Result<Vec<String>> {
     let mut args = Vec::new();
-    if let Some(seeds) = &a.seeds {
+    if let Some(seeds) = a.seeds {
         args.extend(["--seeds".to_string(), seeds.to_string()]);
     }
-    for s in &a.set {
+    for s in a.set {
         args.extend(["--set".to_string(), s.clone()]);
     }
-    if let Some(b) = &a.boat_params {
+    if let Some(b) = a.boat_params {
         let b = absolute(b, "--boat-params")?;
         args.extend([
             "--boat-params".to_string(),
@@ -96,22 +105,9 @@ fn submit(sbatch: &Path, scripts: &Scripts) -> Result<Submitted, SlurmError> {
         .expect("every script is submitted once there is no next command"))
 }
 
-/// Write (and with --submit, submit) the job array of `exp`, the experiment as this
-/// command line runs it, into `out`.
-pub fn run(a: &ExperimentArgs, exp: &ExperimentFile, out: &Path) -> Result<()> {
-    let s = &a.slurm;
-    // The jobs run the shards and the merge themselves, and continue a run begun in --out.
-    for (given, flag) in [
-        (a.shard.is_some(), "--shard"),
-        (a.merge, "--merge"),
-        (a.resume, "--resume"),
-    ] {
-        if given {
-            anyhow::bail!(
-                "--slurm with {flag}: the jobs it writes run every shard and the merge themselves, and a run begun in --out is continued without --resume (complete units are skipped); give --slurm without {flag}"
-            );
-        }
-    }
+/// Write (and with --submit, submit) the job array of `exp`, the experiment as `line`
+/// runs it, into `out`.
+pub fn run(s: &SlurmArgs, line: &ExperimentLine, exp: &ExperimentFile, out: &Path) -> Result<()> {
     let shard_units = ShardUnits::of(exp);
     let array_size = s
         .array_size
@@ -136,9 +132,9 @@ pub fn run(a: &ExperimentArgs, exp: &ExperimentFile, out: &Path) -> Result<()> {
     let job = SlurmJob {
         name: exp.name.clone(),
         binary: std::env::current_exe().context("the path of this gaitlab binary")?,
-        file: absolute(&a.file, "the experiment file")?,
+        file: absolute(line.file, "the experiment file")?,
         out: out.clone(),
-        experiment_args: experiment_args(a)?,
+        experiment_args: experiment_args(line)?,
         array_size,
         all_seeds_units: shard_units.all_seeds,
         partition: s.partition.clone(),
