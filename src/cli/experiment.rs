@@ -9,10 +9,13 @@ use std::time::Instant;
 use anyhow::Result;
 use clap::Args;
 
+use super::args::Seeds;
 use super::common::{set_help, QuietArgs};
 use super::progress::{progress, style, Ticker};
 use super::signals;
+use super::slurm::{self, ExperimentLine, SlurmArgs};
 use gaitlab_experiment::resume::Entry;
+use gaitlab_experiment::slurm::shell_quote;
 use gaitlab_experiment::{self as experiment, ExperimentFile};
 use gaitlab_experiment::{comparison, resume, Part, Shard};
 use gaitlab_lab::calibration::params_file as boat_params;
@@ -52,7 +55,7 @@ pub struct ExperimentArgs {
     pub boat_params: Option<PathBuf>,
     /// Run these seeds instead of the file's `seeds`: a range `11-40`, a list `1,4,7`,
     /// or both `1-3,9`. The outputs record them as the file's seeds would be.
-    #[arg(long, value_name = "SEEDS", value_parser = parse_seeds)]
+    #[arg(long, value_name = "SEEDS")]
     pub seeds: Option<Seeds>,
     /// Run only part K of N of the work (1 <= K <= N): the units numbered round-robin,
     /// seeds' learning and vetting, then sweep values and family robots (docs/cluster.md),
@@ -72,51 +75,17 @@ pub struct ExperimentArgs {
     pub progress: QuietArgs,
     /// `--slurm` and its flags (src/cli/slurm.rs).
     #[command(flatten)]
-    pub slurm: super::slurm::SlurmArgs,
-}
-
-/// The seeds of `--seeds`, in the order given.
-#[derive(Clone, Debug)]
-pub struct Seeds(pub Vec<u64>);
-
-/// `--seeds`: comma-separated seeds and inclusive ranges `A-B`, each seed once.
-fn parse_seeds(text: &str) -> Result<Seeds, String> {
-    let mut seeds = Vec::new();
-    for part in text.split(',').map(str::trim) {
-        let number = |s: &str| {
-            s.trim()
-                .parse::<u64>()
-                .map_err(|_| format!("{s:?} is not a seed (a whole number ≥ 0) in {text:?}"))
-        };
-        match part.split_once('-') {
-            Some((a, b)) => {
-                let (a, b) = (number(a)?, number(b)?);
-                if a > b {
-                    return Err(format!("range {part:?} runs backwards"));
-                }
-                if b - a >= MAX_SEEDS {
-                    return Err(format!("range {part:?} has more than {MAX_SEEDS} seeds"));
-                }
-                seeds.extend(a..=b);
-            }
-            None => seeds.push(number(part)?),
-        }
-        if seeds.len() as u64 > MAX_SEEDS {
-            return Err(format!("more than {MAX_SEEDS} seeds"));
-        }
-    }
-    let mut sorted = seeds.clone();
-    sorted.sort_unstable();
-    if let Some(w) = sorted.windows(2).find(|w| w[0] == w[1]) {
-        return Err(format!("seed {} is given twice", w[0]));
-    }
-    Ok(Seeds(seeds))
+    pub slurm: SlurmArgs,
 }
 
 /// The command line that continues this run: this one, with `--resume`.
 fn resume_command() -> String {
-    let mut args: Vec<String> = std::env::args().skip(1).collect();
-    // A shard or a merge is resumed by running it again.
+    resume_line(std::env::args().skip(1).collect())
+}
+
+/// `gaitlab ARGS`, with `--resume` unless given (or a shard or merge: resumed by running
+/// it again), each argument quoted for the shell.
+fn resume_line(mut args: Vec<String>) -> String {
     let again = ["--resume", "--merge"]
         .iter()
         .any(|f| args.iter().any(|a| a == f))
@@ -124,20 +93,31 @@ fn resume_command() -> String {
     if !again {
         args.push("--resume".into());
     }
-    let quoted: Vec<String> = args
-        .iter()
-        .map(|a| {
-            if !a.is_empty()
-                && a.chars()
-                    .all(|c| c.is_ascii_alphanumeric() || "-_./=,:+@".contains(c))
-            {
-                a.clone()
-            } else {
-                format!("'{}'", a.replace('\'', "'\\''"))
-            }
-        })
-        .collect();
+    let quoted: Vec<String> = args.iter().map(|a| shell_quote(a)).collect();
     format!("gaitlab {}", quoted.join(" "))
+}
+
+/// The experiment as `--slurm` passes it on to the jobs; the flags it cannot take
+/// refused.
+fn slurm_line(a: &ExperimentArgs) -> Result<ExperimentLine<'_>> {
+    // The jobs run the shards and the merge themselves, and continue a run begun in --out.
+    for (given, flag) in [
+        (a.shard.is_some(), "--shard"),
+        (a.merge, "--merge"),
+        (a.resume, "--resume"),
+    ] {
+        if given {
+            anyhow::bail!(
+                "--slurm with {flag}: the jobs it writes run every shard and the merge themselves, and a run begun in --out is continued without --resume (complete units are skipped); give --slurm without {flag}"
+            );
+        }
+    }
+    Ok(ExperimentLine {
+        file: &a.file,
+        seeds: a.seeds.as_ref(),
+        set: &a.set,
+        boat_params: a.boat_params.as_deref(),
+    })
 }
 
 /// The whole run's, or a part's, markdown table (`None` for a part).
@@ -167,9 +147,6 @@ fn listed(out: &Path, dirs: &[PathBuf]) -> String {
     names.join(", ")
 }
 
-/// Most seeds one `--seeds` may name (each is a learning run and its vettings).
-const MAX_SEEDS: u64 = 10_000;
-
 pub fn run(a: ExperimentArgs) -> Result<()> {
     let mut exp = ExperimentFile::load(&a.file)?;
     if let Some(Seeds(seeds)) = &a.seeds {
@@ -184,7 +161,7 @@ pub fn run(a: ExperimentArgs) -> Result<()> {
         .clone()
         .unwrap_or_else(|| Path::new("results").join(&exp.name));
     if a.slurm.slurm {
-        return super::slurm::run(&a, &exp, &out);
+        return slurm::run(&a.slurm, &slurm_line(&a)?, &exp, &out);
     }
     let entry = match (a.shard, a.merge) {
         (Some(_), _) => Entry::Shard,
@@ -292,4 +269,26 @@ pub fn run(a: ExperimentArgs) -> Result<()> {
         started.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::resume_line;
+
+    #[test]
+    fn the_resume_command_is_this_one_quoted_with_resume() {
+        let line = |args: &[&str]| resume_line(args.iter().map(|a| a.to_string()).collect());
+        assert_eq!(
+            line(&["experiment", "it's.toml", "--out", "a b", "--set", "x=$y"]),
+            r"gaitlab experiment 'it'\''s.toml' --out 'a b' --set 'x=$y' --resume"
+        );
+        assert_eq!(
+            line(&["experiment", "f.toml", "--out", "", "--resume"]),
+            "gaitlab experiment f.toml --out '' --resume"
+        );
+        assert_eq!(
+            line(&["experiment", "f.toml", "--shard", "1/2"]),
+            "gaitlab experiment f.toml --shard 1/2"
+        );
+    }
 }

@@ -1,17 +1,20 @@
 //! `gaitlab experiment FILE --slurm`: the experiment as a Slurm job array whose tasks run
 //! its shards (and a second one for sweep and family units), and a merge job after them
 //! (docs/cluster.md). Writes the scripts into `--out`'s `slurm/`, and with `--submit`
-//! submits them; the scripts themselves are built by the lab
-//! (`gaitlab_experiment::slurm`).
+//! runs the `sbatch` commands that submit them; the scripts and those commands are built
+//! by the library (`gaitlab_experiment::slurm`).
 
 use std::path::{Path, PathBuf};
+use std::process::Command;
 
 use anyhow::{Context, Result};
 use clap::Args;
 
-use super::experiment::{ExperimentArgs, Seeds};
+use super::args::Seeds;
 use gaitlab_experiment::resume::{self, Entry};
-use gaitlab_experiment::slurm::{self, Scripts, ShardUnits, SlurmJob, DEFAULT_CPUS_PER_TASK};
+use gaitlab_experiment::slurm::{
+    self, Scripts, ShardUnits, SlurmError, SlurmJob, Submission, Submitted, DEFAULT_CPUS_PER_TASK,
+};
 use gaitlab_experiment::ExperimentFile;
 
 /// The flags of `experiment --slurm`.
@@ -42,24 +45,13 @@ pub struct SlurmArgs {
     pub submit: bool,
 }
 
-/// `--seeds` as the command line gives them back: runs of consecutive seeds as ranges,
-/// in the order given (the order is part of the experiment).
-pub fn seeds_arg(seeds: &[u64]) -> String {
-    let mut parts = Vec::new();
-    let mut i = 0;
-    while i < seeds.len() {
-        let mut j = i;
-        while j + 1 < seeds.len() && seeds[j].checked_add(1) == Some(seeds[j + 1]) {
-            j += 1;
-        }
-        parts.push(if j > i {
-            format!("{}-{}", seeds[i], seeds[j])
-        } else {
-            seeds[i].to_string()
-        });
-        i = j + 1;
-    }
-    parts.join(",")
+/// The experiment as this command line gives it, which the jobs' command lines repeat:
+/// its file and the flags that change it (docs/decisions.md §10).
+pub struct ExperimentLine<'a> {
+    pub file: &'a Path,
+    pub seeds: Option<&'a Seeds>,
+    pub set: &'a [String],
+    pub boat_params: Option<&'a Path>,
 }
 
 fn absolute(path: &Path, what: &str) -> Result<PathBuf> {
@@ -67,15 +59,15 @@ fn absolute(path: &Path, what: &str) -> Result<PathBuf> {
 }
 
 /// The flags given to this run that change the experiment, for the shards' command line.
-fn experiment_args(a: &ExperimentArgs) -> Result<Vec<String>> {
+fn experiment_args(a: &ExperimentLine) -> Result<Vec<String>> {
     let mut args = Vec::new();
-    if let Some(Seeds(seeds)) = &a.seeds {
-        args.extend(["--seeds".to_string(), seeds_arg(seeds)]);
+    if let Some(seeds) = a.seeds {
+        args.extend(["--seeds".to_string(), seeds.to_string()]);
     }
-    for s in &a.set {
+    for s in a.set {
         args.extend(["--set".to_string(), s.clone()]);
     }
-    if let Some(b) = &a.boat_params {
+    if let Some(b) = a.boat_params {
         let b = absolute(b, "--boat-params")?;
         args.extend([
             "--boat-params".to_string(),
@@ -101,22 +93,21 @@ fn submit_commands(scripts: &Scripts) -> String {
     )
 }
 
-/// Write (and with --submit, submit) the job array of `exp`, the experiment as this
-/// command line runs it, into `out`.
-pub fn run(a: &ExperimentArgs, exp: &ExperimentFile, out: &Path) -> Result<()> {
-    let s = &a.slurm;
-    // The jobs run the shards and the merge themselves, and continue a run begun in --out.
-    for (given, flag) in [
-        (a.shard.is_some(), "--shard"),
-        (a.merge, "--merge"),
-        (a.resume, "--resume"),
-    ] {
-        if given {
-            anyhow::bail!(
-                "--slurm with {flag}: the jobs it writes run every shard and the merge themselves, and a run begun in --out is continued without --resume (complete units are skipped); give --slurm without {flag}"
-            );
-        }
+/// Submit `scripts` with `sbatch`, each after every task of the one before has succeeded.
+fn submit(sbatch: &Path, scripts: &Scripts) -> Result<Submitted, SlurmError> {
+    let mut submission = Submission::new(sbatch.to_path_buf(), scripts);
+    while let Some(c) = submission.next_command() {
+        let run = Command::new(&c.program).args(&c.args).output();
+        submission.submitted(c.job_id(run)?);
     }
+    Ok(submission
+        .finished()
+        .expect("every script is submitted once there is no next command"))
+}
+
+/// Write (and with --submit, submit) the job array of `exp`, the experiment as `line`
+/// runs it, into `out`.
+pub fn run(s: &SlurmArgs, line: &ExperimentLine, exp: &ExperimentFile, out: &Path) -> Result<()> {
     let shard_units = ShardUnits::of(exp);
     let array_size = s
         .array_size
@@ -134,19 +125,16 @@ pub fn run(a: &ExperimentArgs, exp: &ExperimentFile, out: &Path) -> Result<()> {
     slurm::check_out(&out)?;
     let sbatch = if s.submit {
         let path = std::env::var_os("PATH");
-        Some(
-            slurm::find_on_path("sbatch", path.as_deref())
-                .ok_or(slurm::SlurmError::SbatchMissing)?,
-        )
+        Some(slurm::find_on_path("sbatch", path.as_deref()).ok_or(SlurmError::SbatchMissing)?)
     } else {
         None
     };
     let job = SlurmJob {
         name: exp.name.clone(),
         binary: std::env::current_exe().context("the path of this gaitlab binary")?,
-        file: absolute(&a.file, "the experiment file")?,
+        file: absolute(line.file, "the experiment file")?,
         out: out.clone(),
-        experiment_args: experiment_args(a)?,
+        experiment_args: experiment_args(line)?,
         array_size,
         all_seeds_units: shard_units.all_seeds,
         partition: s.partition.clone(),
@@ -171,14 +159,7 @@ pub fn run(a: &ExperimentArgs, exp: &ExperimentFile, out: &Path) -> Result<()> {
             String::new()
         }
     );
-    for p in [
-        Some(&scripts.shards),
-        scripts.sweep_family.as_ref(),
-        Some(&scripts.merge),
-    ]
-    .into_iter()
-    .flatten()
-    {
+    for p in scripts.in_order() {
         say!("  {}", p.display());
     }
     let Some(sbatch) = sbatch else {
@@ -188,7 +169,7 @@ pub fn run(a: &ExperimentArgs, exp: &ExperimentFile, out: &Path) -> Result<()> {
         );
         return Ok(());
     };
-    let ids = slurm::submit(sbatch.as_os_str(), &scripts)?;
+    let ids = submit(&sbatch, &scripts)?;
     let second = match &ids.sweep_family {
         Some(id) => format!(", the second array as job {id}"),
         None => String::new(),
@@ -209,14 +190,60 @@ pub fn run(a: &ExperimentArgs, exp: &ExperimentFile, out: &Path) -> Result<()> {
 
 #[cfg(test)]
 mod tests {
-    use super::seeds_arg;
+    use super::*;
 
+    /// A stand-in for sbatch in `dir`: a shell script that logs its arguments to
+    /// `dir/calls` and then runs `body`. Only this test runs processes in this binary's
+    /// tests: none is forked while the script is open for writing (ETXTBSY).
+    #[cfg(unix)]
+    fn fake_sbatch(dir: &Path, body: &str) -> PathBuf {
+        use std::os::unix::fs::PermissionsExt;
+        let p = dir.join("sbatch");
+        let log = dir.join("calls");
+        let script = format!("#!/bin/sh\necho \"$@\" >> '{}'\n{body}\n", log.display());
+        std::fs::write(&p, script).unwrap();
+        std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o755)).unwrap();
+        p
+    }
+
+    #[cfg(unix)]
     #[test]
-    fn seeds_come_back_as_ranges_in_their_order() {
-        assert_eq!(seeds_arg(&[1, 2, 3, 9]), "1-3,9");
-        assert_eq!(seeds_arg(&[11, 12, 13, 5, 7, 8]), "11-13,5,7-8");
-        assert_eq!(seeds_arg(&[3, 2, 1]), "3,2,1");
-        assert_eq!(seeds_arg(&[u64::MAX]), u64::MAX.to_string());
-        assert_eq!(seeds_arg(&[]), "");
+    fn submit_runs_each_sbatch_after_the_one_before_and_names_its_failures() {
+        let dir = tempfile::tempdir().unwrap();
+        let scripts = |sweep_family: bool| Scripts {
+            shards: "/d/s.sbatch".into(),
+            sweep_family: sweep_family.then(|| "/d/f.sbatch".into()),
+            merge: "/d/m.sbatch".into(),
+        };
+        // A job id from the script's name; the merge's with a cluster.
+        let fake = fake_sbatch(
+            dir.path(),
+            "case \"$*\" in *s.sbatch) echo 77 ;; *f.sbatch) echo 78 ;; *) echo '79;c1' ;; esac",
+        );
+        assert_eq!(submit(&fake, &scripts(false)).unwrap().ids(), "77,79");
+        assert_eq!(submit(&fake, &scripts(true)).unwrap().ids(), "77,78,79");
+        let calls = std::fs::read_to_string(dir.path().join("calls")).unwrap();
+        assert_eq!(
+            calls,
+            "--parsable /d/s.sbatch\n--parsable --dependency=afterok:77 /d/m.sbatch\n\
+             --parsable /d/s.sbatch\n--parsable --dependency=afterok:77 /d/f.sbatch\n\
+             --parsable --dependency=afterok:78 /d/m.sbatch\n"
+        );
+
+        let missing = dir.path().join("no-such-sbatch");
+        let e = submit(&missing, &scripts(false)).unwrap_err();
+        assert!(matches!(e, SlurmError::SbatchMissing), "{e}");
+        let fake = fake_sbatch(
+            dir.path(),
+            "echo 'sbatch: error: invalid partition' >&2; exit 1",
+        );
+        let e = submit(&fake, &scripts(true)).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "sbatch /d/s.sbatch failed (exit status: 1): sbatch: error: invalid partition"
+        );
+        let fake = fake_sbatch(dir.path(), "echo 'Submitted batch job'");
+        let e = submit(&fake, &scripts(false)).unwrap_err().to_string();
+        assert!(e.contains("not a job id"), "{e}");
     }
 }
