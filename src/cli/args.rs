@@ -1,8 +1,67 @@
-//! The flags several commands share: `--seeds`, a list of seeds read from and written
-//! back to the command line (an experiment, and the shards `--slurm` runs of it).
+//! The flags several commands share: the robot (`--urdf`, `--set`, `--physics`, read
+//! into the physics recipe in one place) and `--seeds`, a list of seeds read from and
+//! written back to the command line (an experiment, and the shards `--slurm` runs of it).
 
 use std::fmt;
+use std::path::PathBuf;
 use std::str::FromStr;
+
+use clap::Args;
+use serde::Serialize;
+
+use gaitlab_lab::inputs::{self, InputError};
+use gaitlab_physics::{overrides, PhysicsInputs};
+
+/// `--urdf`, `--set` and `--physics`: the robot a command simulates on the physics model
+/// and how, the same three flags on `vet`, `calibrate`, `walk` and `export-mjcf`.
+#[derive(Args, Debug, Serialize)]
+pub struct RobotArgs {
+    /// Robot description (URDF) [default: the embedded models/oct1b.urdf; `vet`: the
+    /// one the rule set was learned with].
+    #[arg(long, value_name = "FILE")]
+    pub urdf: Option<PathBuf>,
+    /// Override a model parameter, NAME=VALUE, repeatable. Names: friction, body_mass,
+    /// leg_scale, effort, velocity, kp, kd (see --help).
+    #[arg(long = "set", value_name = "NAME=VALUE", long_help = set_help())]
+    pub set: Vec<String>,
+    /// TOML file of physics parameters (any subset of the `[physics]` table of an
+    /// experiment file: dt, ground_friction, motor_stiffness, ...) [default: built-in].
+    #[arg(long, value_name = "FILE")]
+    pub physics: Option<PathBuf>,
+}
+
+impl RobotArgs {
+    /// The physics model's inputs: the flags read and checked, the embedded OCT1-b
+    /// without `--urdf`.
+    pub fn load(&self) -> Result<PhysicsInputs, InputError> {
+        self.load_or(inputs::embedded_urdf)
+    }
+
+    /// [`RobotArgs::load`], with `default_urdf` without `--urdf`.
+    pub fn load_or(
+        &self,
+        default_urdf: impl FnOnce() -> Result<(String, String), InputError>,
+    ) -> Result<PhysicsInputs, InputError> {
+        inputs::load_physics_inputs(
+            &self.set,
+            self.physics.as_deref(),
+            self.urdf.as_deref(),
+            default_urdf,
+        )
+    }
+}
+
+/// The long help of `--set`: every known name with its meaning.
+pub fn set_help() -> String {
+    let mut s = String::from(
+        "Override a model parameter without editing the URDF, NAME=VALUE; repeatable. The \
+         values used are recorded in every report. Names:",
+    );
+    for (name, meaning) in overrides::KNOWN {
+        s.push_str(&format!("\n  {name:<10} {meaning}"));
+    }
+    s
+}
 
 /// Most seeds one `--seeds` may name (each is a learning run and its vettings).
 const MAX_SEEDS: u64 = 10_000;

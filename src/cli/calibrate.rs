@@ -7,7 +7,8 @@ use std::time::Instant;
 use anyhow::Result;
 use clap::Args;
 
-use super::common::{ControllerArgs, QuietArgs, RobotArgs};
+use super::args::RobotArgs;
+use super::common::{ControllerArgs, QuietArgs};
 use super::progress::progress;
 use gaitlab_boat::BoatParams;
 use gaitlab_lab::calibration::params_file as boat_params;

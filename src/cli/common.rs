@@ -1,6 +1,7 @@
 //! What several commands share: flag groups (flattened into their commands, so that a
-//! flag reads the same everywhere), the value enums of `--turn`, `--body` and
-//! `--placement`, the long help of `--set`, and the stop flag of SIGINT and SIGTERM.
+//! flag reads the same everywhere; the robot's and the seeds' are in `args`), the value
+//! enums of `--turn`, `--body` and `--placement`, marking an output complete, and the
+//! stop flag of SIGINT and SIGTERM.
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -13,9 +14,7 @@ use serde::Serialize;
 use gaitlab_boat::TurnConvention;
 use gaitlab_core::execution::{Controller, Execution};
 use gaitlab_lab::crosscheck::Placement;
-use gaitlab_lab::inputs::{self, InputError};
 use gaitlab_lab::units;
-use gaitlab_physics::{overrides, PhysicsInputs};
 
 /// `--quiet` of the long commands (those with a progress bar): the same flag and help on
 /// each.
@@ -68,45 +67,6 @@ impl ControllerArgs {
     }
 }
 
-/// `--urdf`, `--set` and `--physics`: the robot a command simulates on the physics model
-/// and how, the same three flags on `vet`, `calibrate`, `walk` and `export-mjcf`.
-#[derive(Args, Debug, Serialize)]
-pub struct RobotArgs {
-    /// Robot description (URDF) [default: the embedded models/oct1b.urdf; `vet`: the
-    /// one the rule set was learned with].
-    #[arg(long, value_name = "FILE")]
-    pub urdf: Option<PathBuf>,
-    /// Override a model parameter, NAME=VALUE, repeatable. Names: friction, body_mass,
-    /// leg_scale, effort, velocity, kp, kd (see --help).
-    #[arg(long = "set", value_name = "NAME=VALUE", long_help = set_help())]
-    pub set: Vec<String>,
-    /// TOML file of physics parameters (any subset of the `[physics]` table of an
-    /// experiment file: dt, ground_friction, motor_stiffness, ...) [default: built-in].
-    #[arg(long, value_name = "FILE")]
-    pub physics: Option<PathBuf>,
-}
-
-impl RobotArgs {
-    /// The physics model's inputs: the flags read and checked, the embedded OCT1-b
-    /// without `--urdf`.
-    pub fn load(&self) -> Result<PhysicsInputs, InputError> {
-        self.load_or(inputs::embedded_urdf)
-    }
-
-    /// [`RobotArgs::load`], with `default_urdf` without `--urdf`.
-    pub fn load_or(
-        &self,
-        default_urdf: impl FnOnce() -> Result<(String, String), InputError>,
-    ) -> Result<PhysicsInputs, InputError> {
-        inputs::load_physics_inputs(
-            &self.set,
-            self.physics.as_deref(),
-            self.urdf.as_deref(),
-            default_urdf,
-        )
-    }
-}
-
 /// `--hardware` of the commands that talk to servos.
 #[derive(Args, Debug)]
 pub struct HardwareArgs {
@@ -156,18 +116,6 @@ impl From<PlacementArg> for Placement {
             PlacementArg::FromStanding => Placement::FromStanding,
         }
     }
-}
-
-/// The long help of `--set`: every known name with its meaning.
-pub fn set_help() -> String {
-    let mut s = String::from(
-        "Override a model parameter without editing the URDF, NAME=VALUE; repeatable. The \
-         values used are recorded in every report. Names:",
-    );
-    for (name, meaning) in overrides::KNOWN {
-        s.push_str(&format!("\n  {name:<10} {meaning}"));
-    }
-    s
 }
 
 /// Make a command's output directory ready (`units::prepare_dir`: new, empty, or holding

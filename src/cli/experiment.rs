@@ -9,8 +9,9 @@ use std::time::Instant;
 use anyhow::Result;
 use clap::Args;
 
+use super::args::set_help;
 use super::args::Seeds;
-use super::common::{set_help, QuietArgs};
+use super::common::QuietArgs;
 use super::progress::{progress, style, Ticker};
 use super::signals;
 use super::slurm::{self, ExperimentLine, SlurmArgs};

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 
-use super::common::RobotArgs;
+use super::args::RobotArgs;
 use gaitlab_lab::mjcf_export;
 
 /// Write the robot as MuJoCo MJCF, to check the physics model in a second engine.

@@ -9,7 +9,8 @@ use anyhow::{bail, Result};
 use clap::Args;
 use indicatif::ProgressBar;
 
-use super::common::{mark_out, prepare_out, set_help, PlacementArg, QuietArgs};
+use super::args::set_help;
+use super::common::{mark_out, prepare_out, PlacementArg, QuietArgs};
 use super::progress::{progress, Ticker};
 use gaitlab_boat::BoatParams;
 use gaitlab_core::stability;

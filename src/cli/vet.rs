@@ -9,7 +9,8 @@ use anyhow::Result;
 use clap::Args;
 use serde::Serialize;
 
-use super::common::{mark_out, prepare_out, QuietArgs, RobotArgs};
+use super::args::RobotArgs;
+use super::common::{mark_out, prepare_out, QuietArgs};
 use super::progress::{progress, Ticker};
 use gaitlab_core::limits;
 use gaitlab_lab::calibration::params_file as boat_params;

@@ -6,7 +6,8 @@ use std::path::PathBuf;
 use anyhow::{bail, Result};
 use clap::Args;
 
-use super::common::{BodyArg, RobotArgs, TurnArg};
+use super::args::RobotArgs;
+use super::common::{BodyArg, TurnArg};
 use gaitlab_lab::walk::{self, WalkBody};
 
 /// Walk a hand-written command sequence open loop on the physics model or the boat.
