@@ -1,7 +1,8 @@
 //! The OCT1-b robot and its world, shared by every model of it: commands (Table 1), the
 //! [`body::Body`] trait every model implements, the low-level controller's execution
-//! modes, the robot spec read from URDF, static
-//! stability, the task (arena, light, rewards) and episode histories.
+//! modes, the robot spec read from URDF, static stability, the task (arena, light,
+//! rewards), episode histories, and the [`progress::Progress`] long computations report
+//! to.
 
 pub mod action;
 pub mod body;
@@ -10,6 +11,7 @@ pub mod history;
 pub mod interruptible;
 pub mod limits;
 pub mod oct1b;
+pub mod progress;
 pub mod robot;
 pub mod stability;
 pub mod stats;
@@ -21,6 +23,7 @@ pub use action::{Command, Leg, LegAction, N_JOINTS, N_LEGS};
 pub use body::{Body, Observation, Pose};
 pub use execution::{Controller, Execution};
 pub use interruptible::{Interrupted, Interruptible};
+pub use progress::{Phase, Progress, Silent};
 pub use robot::RobotSpec;
 pub use task::TaskParams;
 pub use urdf::UrdfError;
