@@ -6,6 +6,7 @@ use std::path::Path;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
+use gaitlab_core::progress::Silent;
 use gaitlab_experiment::{learn_all, ExperimentFile};
 
 fn paper_protocol(c: &mut Criterion) {
@@ -16,7 +17,7 @@ fn paper_protocol(c: &mut Criterion) {
     let mut g = c.benchmark_group("experiment");
     g.sample_size(10);
     g.bench_function("paper_learning_10x90", |b| {
-        b.iter(|| black_box(learn_all(&exp, &robot, &target, &|| {}).expect("learns")))
+        b.iter(|| black_box(learn_all(&exp, &robot, &target, &Silent).expect("learns")))
     });
     g.finish();
 }

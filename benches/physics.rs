@@ -39,6 +39,7 @@ use rayon::prelude::*;
 use gaitlab_core::action::Command;
 use gaitlab_core::body::{Body, Pose};
 use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
+use gaitlab_core::progress::Silent;
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_experiment::{learn_all, ExperimentFile};
 use gaitlab_lab::learning::LearningRun;
@@ -142,7 +143,7 @@ fn vet_one(rules: &RuleSetText, target: &PhysicsSpec, s: &VetSettings) -> Vettin
         &format!("seed-{}/rules.json", rules.file.seed),
         target,
         s,
-        &|| {},
+        &Silent,
     )
     .expect("vetting runs")
 }
@@ -156,7 +157,7 @@ fn vetting(c: &mut Criterion) {
     assert!(exp.urdf.is_none(), "the embedded URDF");
     let robot = RobotSpec::oct1b();
     let target = PhysicsSpec::embedded(&exp.set, &exp.physics);
-    let rule_sets: Vec<RuleSetText> = learn_all(&exp, &robot, &target, &|| {})
+    let rule_sets: Vec<RuleSetText> = learn_all(&exp, &robot, &target, &Silent)
         .expect("learns")
         .iter()
         .map(rule_set)

@@ -12,6 +12,7 @@ use std::path::Path;
 use criterion::{criterion_group, criterion_main, Criterion};
 
 use gaitlab_boat::BoatParams;
+use gaitlab_core::progress::Silent;
 use gaitlab_core::urdf;
 use gaitlab_experiment::comparison;
 use gaitlab_experiment::{learn_all, ExperimentFile};
@@ -38,7 +39,7 @@ fn reality_gap(c: &mut Criterion) {
                     &exp.boat,
                     &exp.calibration,
                     &exp.controller,
-                    &|| {},
+                    &Silent,
                 )
                 .expect("calibrates"),
             )
@@ -50,7 +51,7 @@ fn reality_gap(c: &mut Criterion) {
         &exp.boat,
         &exp.calibration,
         &exp.controller,
-        &|| {},
+        &Silent,
     )
     .expect("calibrates");
     let boats: Vec<BoatParams> = exp
@@ -66,7 +67,7 @@ fn reality_gap(c: &mut Criterion) {
                     boat: boat.clone(),
                     ..exp.clone()
                 };
-                black_box(learn_all(&e, &spec, &target, &|| {}).expect("learns"));
+                black_box(learn_all(&e, &spec, &target, &Silent).expect("learns"));
             }
         })
     });

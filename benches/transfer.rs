@@ -22,6 +22,7 @@ use gaitlab_core::action::Command;
 use gaitlab_core::body::{Body, Pose};
 use gaitlab_core::execution::{Controller, Execution};
 use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
+use gaitlab_core::progress::Silent;
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_lab::learning::{fine_tune, learn, LearningParams};
 use gaitlab_physics::{PhysicsModel, PhysicsParams};
@@ -120,20 +121,20 @@ fn fine_tuning(c: &mut Criterion) {
         controller: controller.clone(),
         ..LearningParams::default()
     };
-    let run = learn(&RobotSpec::oct1b(), &params, 9, 90, &mut |_| {});
+    let run = learn(&RobotSpec::oct1b(), &params, 9, 90, &Silent);
     let mut group = c.benchmark_group("transfer");
     group.sample_size(10);
     group.sampling_mode(SamplingMode::Flat);
     group.bench_function("fine_tune_1_episode", |b| {
         b.iter_batched(
             || (run.clone(), model(controller.clone())),
-            |(run, mut m)| black_box(fine_tune(run, &mut m, 1, &mut |_| {}).unwrap()),
+            |(run, mut m)| black_box(fine_tune(run, &mut m, 1, &Silent).unwrap()),
             BatchSize::LargeInput,
         )
     });
     group.finish();
     let mut m = model(controller.clone());
-    let tuned = fine_tune(run.clone(), &mut m, 1, &mut |_| {}).unwrap();
+    let tuned = fine_tune(run.clone(), &mut m, 1, &Silent).unwrap();
     let e = tuned.history.last().unwrap();
     eprintln!(
         "fine_tune_1_episode: {} commands, goal {}, {:.1} s simulated",

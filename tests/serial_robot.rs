@@ -79,7 +79,7 @@ fn the_episode_loop_drives_the_robot_frozen_without_a_pose() {
         &gaitlab_lab::learning::LearningParams::default(),
         4,
         10,
-        &mut |_| {},
+        &gaitlab_core::progress::Silent,
     );
     let mut system = file.system;
     let task = gaitlab_core::task::TaskParams {

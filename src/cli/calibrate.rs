@@ -9,7 +9,7 @@ use clap::Args;
 
 use super::args::RobotArgs;
 use super::common::{ControllerArgs, QuietArgs};
-use super::progress::progress;
+use super::progress::{progress, Bar};
 use gaitlab_boat::BoatParams;
 use gaitlab_lab::calibration::params_file as boat_params;
 use gaitlab_lab::calibration::{self, DesignSettings};
@@ -95,7 +95,7 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
     );
     pb.set_message("calibrating the boat on physics");
     let started = Instant::now();
-    let (c, record) = calibration::run(&target, &base, &settings, &controller, &|| pb.inc(1))?;
+    let (c, record) = calibration::run(&target, &base, &settings, &controller, &Bar::each(&pb))?;
     pb.finish_and_clear();
     calibration::write(&out, &c, record)?;
     say!("{}", c.markdown().trim_end());

@@ -8,8 +8,8 @@ use clap::Args;
 use serde::Serialize;
 
 use super::common::{mark_out, prepare_out, QuietArgs};
-use super::progress::{progress, Ticker};
-use gaitlab_experiment::convergence::{self, StudyFile, StudyProgress};
+use super::progress::{progress, Bar};
+use gaitlab_experiment::convergence::{self, StudyFile};
 
 /// Measure candidate physics settings against a finer reference: do the results hold?
 ///
@@ -41,23 +41,9 @@ pub fn run(a: ConvergeArgs) -> Result<()> {
         .unwrap_or_else(|| PathBuf::from("results").join("convergence"));
     prepare_out(&out)?;
     let pb = progress(0, a.progress.quiet, "units");
-    let ticker = Ticker::new(&pb);
     let started = Instant::now();
-    let on_phase = |name: &str, units: u64| {
-        ticker.reset();
-        pb.set_length(units);
-        pb.set_position(0);
-        pb.set_message(name.to_string());
-    };
-    let on_unit = || ticker.tick();
-    let result = convergence::run_and_write(
-        &study,
-        &out,
-        &StudyProgress {
-            on_phase: &on_phase,
-            on_unit: &on_unit,
-        },
-    )?;
+    // Each phase starts the bar over.
+    let result = convergence::run_and_write(&study, &out, &Bar::batched(&pb))?;
     pb.finish_and_clear();
     mark_out(&out, "converge", &a)?;
     say!("{}", result.markdown().trim_end());

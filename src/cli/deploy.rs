@@ -7,6 +7,7 @@ use anyhow::Result;
 use clap::Args;
 
 use super::common::{stop_flag, HardwareArgs, QuietArgs};
+use super::progress::Bar;
 use gaitlab_deploy::{self as deploy, DeployIo, DeployRequest};
 
 /// Run a vetted rule set on the servos, once its vetting is checked and reproduced.
@@ -75,18 +76,11 @@ pub fn run(a: DeployArgs) -> Result<()> {
         out: a.out.as_deref(),
         seed: a.seed,
     };
-    let quiet = a.progress.quiet;
     // No bar over the re-run vetting: a dry run prints its packets to stdout right after
     // it, and a bar on the terminal would interleave with them. The note says it runs.
     let io = DeployIo {
         stop: stop_flag()?,
-        warn: &|warning| eprintln!("{warning}"),
-        note: &|note| {
-            if !quiet {
-                eprintln!("{note}");
-            }
-        },
-        on_command: &|| {},
+        progress: &Bar::none(a.progress.quiet),
         packets: Box::new(std::io::stdout()),
     };
     let done = deploy::deploy(&request, io)?;

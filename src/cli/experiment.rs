@@ -3,7 +3,6 @@
 //! bar follows the phases.
 
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 use std::time::Instant;
 
 use anyhow::Result;
@@ -12,9 +11,10 @@ use clap::Args;
 use super::args::set_help;
 use super::args::Seeds;
 use super::common::QuietArgs;
-use super::progress::{progress, style, Ticker};
+use super::progress::{progress, ExperimentBar};
 use super::signals;
 use super::slurm::{self, ExperimentLine, SlurmArgs};
+use gaitlab_core::progress::Progress;
 use gaitlab_experiment::resume::Entry;
 use gaitlab_experiment::slurm::shell_quote;
 use gaitlab_experiment::{self as experiment, ExperimentFile};
@@ -125,7 +125,7 @@ fn slurm_line(a: &ExperimentArgs) -> Result<ExperimentLine<'_>> {
 fn run_part(
     exp: &ExperimentFile,
     out: &Path,
-    progress: &experiment::Progress,
+    progress: &dyn Progress,
     part: &mut Part,
 ) -> Result<Option<String>> {
     Ok(if exp.arms.is_empty() {
@@ -187,44 +187,12 @@ pub fn run(a: ExperimentArgs) -> Result<()> {
     );
     pb.set_message(format!("{}: learning, {} seeds", exp.name, exp.seeds.len()));
     let started = Instant::now();
-    // The phase of a comparison, so that the vetting message names its arm.
-    let phase = Mutex::new(exp.name.clone());
-    let ticker = Ticker::new(&pb);
-    let vet_start = |budget: u64| {
-        // Every vetting ticks trials × max_steps commands, those of a trial that ended
-        // early and those of a unit read back on --resume included, so the bar fills.
-        ticker.reset();
-        pb.set_position(0);
-        pb.set_length(budget);
-        let what = phase.lock().map(|p| p.clone()).unwrap_or_default();
-        pb.set_message(format!("{what}: vetting on physics"));
-        pb.set_style(style(
-            "{msg} [{bar:40}] {pos}/{len} commands, trials × max_steps ({elapsed})",
-        ));
-    };
-    let on_arm = |arm: &str, units: u64| {
-        // Each phase of a comparison (the calibration, then every arm's learning and
-        // vetting) starts the bar over.
-        ticker.reset();
-        let what = format!("{}: {arm}", exp.name);
-        if let Ok(mut p) = phase.lock() {
-            p.clone_from(&what);
-        }
-        pb.set_position(0);
-        pb.set_length(units.max(1));
-        pb.set_message(what);
-        pb.set_style(style("{msg} [{bar:40}] {pos}/{len} ({elapsed})"));
-    };
-    let progress = experiment::Progress {
-        on_arm: &on_arm,
-        on_episode: &|| pb.inc(1),
-        on_vet_start: &vet_start,
-        on_command: &|| ticker.tick(),
-    };
+    let bar = ExperimentBar::new(&pb, &exp.name);
     if a.merge {
         pb.set_message(format!("{}: checking every unit is complete", exp.name));
         let audit = &mut Part::audit();
-        run_part(&exp, &out, &progress, audit)?;
+        run_part(&exp, &out, &bar, audit)?;
+        bar.learning();
         let missing = audit.missing();
         if !missing.is_empty() {
             pb.finish_and_clear();
@@ -240,9 +208,9 @@ pub fn run(a: ExperimentArgs) -> Result<()> {
         Some(s) => Part::shard(s),
         None => Part::whole(),
     };
-    let text = run_part(&exp, &out, &progress, &mut part)?;
+    let text = run_part(&exp, &out, &bar, &mut part)?;
     if exp.vet.enabled {
-        ticker.finish();
+        bar.finish();
     }
     pb.finish_and_clear();
     let Some(text) = text else {

@@ -6,7 +6,7 @@ use anyhow::{bail, Result};
 use clap::Args;
 
 use super::common::{ControllerArgs, QuietArgs};
-use super::progress::progress;
+use super::progress::{progress, Bar};
 use super::signals;
 use gaitlab_experiment::ExperimentFile;
 use gaitlab_lab::calibration::params_file as boat_params;
@@ -85,9 +85,13 @@ pub fn run(a: LearnArgs) -> Result<()> {
     });
     let pb = progress(episodes as u64, a.progress.quiet, "episodes");
     pb.set_message(format!("seed {seed}"));
-    let run = learn(&robot, &exp.learning_params(), seed, episodes, &mut |_| {
-        pb.inc(1)
-    });
+    let run = learn(
+        &robot,
+        &exp.learning_params(),
+        seed,
+        episodes,
+        &Bar::each(&pb),
+    );
     pb.finish_and_clear();
     let (s, _) = outputs::write_run(&a.out, &run, &label, &exp.trajectory_episodes)?;
     // Last: an interrupted write leaves a directory without it, which is incomplete.

@@ -2,19 +2,16 @@
 //! the cross-check of the boat's verdict against the physics model.
 
 use std::path::PathBuf;
-use std::sync::OnceLock;
-use std::time::Instant;
 
 use anyhow::{bail, Result};
 use clap::Args;
-use indicatif::ProgressBar;
 
 use super::args::set_help;
 use super::common::{mark_out, prepare_out, PlacementArg, QuietArgs};
-use super::progress::{progress, Ticker};
+use super::progress::LateBar;
 use gaitlab_boat::BoatParams;
 use gaitlab_core::stability;
-use gaitlab_lab::crosscheck::{self, CrossCheckRequest, RunProgress};
+use gaitlab_lab::crosscheck::{self, CrossCheckRequest};
 use gaitlab_lab::inputs;
 use serde::Serialize;
 
@@ -110,34 +107,16 @@ fn cross_check(a: &StabilityArgs) -> Result<()> {
         out: a.out.as_deref(),
     };
     // The bar appears once the inputs are loaded, so that an error in them shows alone.
-    let bar: OnceLock<(ProgressBar, Ticker, Instant)> = OnceLock::new();
-    let on_start = |total: u64| {
-        let pb = progress(total, a.progress.quiet, "commands");
-        pb.set_message("boat vs physics");
-        let ticker = Ticker::new(&pb);
-        let _ = bar.set((pb, ticker, Instant::now()));
-    };
-    let on_command = || {
-        if let Some((_, ticker, _)) = bar.get() {
-            ticker.tick();
-        }
-    };
-    let progress = RunProgress {
-        on_start: &on_start,
-        on_command: &on_command,
-    };
+    let bar = LateBar::new(a.progress.quiet, "commands");
     // The library's default directory, checked before the work.
     let dir = a
         .out
         .clone()
         .unwrap_or_else(|| std::path::Path::new("results").join("stability"));
     prepare_out(&dir)?;
-    let done = crosscheck::run_and_write(&request, &progress)?;
+    let done = crosscheck::run_and_write(&request, &bar)?;
     mark_out(&done.dir, "stability --physics", a)?;
-    let seconds = bar.get().map_or(0.0, |(pb, _, started)| {
-        pb.finish_and_clear();
-        started.elapsed().as_secs_f64()
-    });
+    let seconds = bar.finish_and_clear();
     say!("{}", done.check.markdown().trim_end());
     say!("\nOutputs in {} ({seconds:.2} s)", done.dir.display());
     Ok(())

@@ -11,7 +11,7 @@ use serde::Serialize;
 
 use super::args::RobotArgs;
 use super::common::{mark_out, prepare_out, QuietArgs};
-use super::progress::{progress, Ticker};
+use super::progress::{progress, Bar};
 use gaitlab_core::limits;
 use gaitlab_lab::calibration::params_file as boat_params;
 use gaitlab_lab::grounding::file::CorrectionsFile;
@@ -133,7 +133,7 @@ pub fn run(a: VetArgs) -> Result<ExitCode> {
         file.params.task.max_steps
     ));
     let started = Instant::now();
-    let ticker = Ticker::new(&pb);
+    let bar = Bar::batched(&pb);
     let v = vetting::vet_with_boat(
         &file,
         &bytes,
@@ -141,9 +141,9 @@ pub fn run(a: VetArgs) -> Result<ExitCode> {
         &target,
         &settings,
         (&boat, &boat_source),
-        &|| ticker.tick(),
+        &bar,
     )?;
-    ticker.finish();
+    bar.finish();
     pb.finish_and_clear();
     vetting::write_vetting(&dir, &v, &file.params.task)?;
     mark_out(&dir, "vet", &a)?;

@@ -9,6 +9,7 @@ use serde::Serialize;
 use serde_json::Value;
 
 use gaitlab_core::execution::Controller;
+use gaitlab_core::progress::Progress;
 use gaitlab_lab::provenance::sha256_hex;
 use gaitlab_lab::ruleset::RuleSetFile;
 use gaitlab_lab::vetting::{self, VetReport, VetSettings};
@@ -196,7 +197,7 @@ pub fn check_as_deployed(report_path: &str, report: &VetReport) -> Result<(), Re
 /// the report names its files by (`rules.source`, `urdf.source`: where `vet` ran from,
 /// the hashes are checked by [`check`]), `gaitlab_version`, and `boat_prediction`
 /// (not part of the verdict, and made with a boat file deploy is not given).
-pub fn reverify(d: &Deployment, on_command: &(dyn Fn() + Sync)) -> Result<(), Refusal> {
+pub fn reverify(d: &Deployment, progress: &dyn Progress) -> Result<(), Refusal> {
     let (report_path, report) = (d.report_label, d.report);
     let p = &report.parameters;
     // A report whose trial list does not fit its own counts is not re-run: its claimed
@@ -235,7 +236,7 @@ pub fn reverify(d: &Deployment, on_command: &(dyn Fn() + Sync)) -> Result<(), Re
         d.rules.label,
         &target,
         &settings,
-        on_command,
+        progress,
     )
     .map_err(|e| Refusal::Rerun {
         report: report_path.into(),

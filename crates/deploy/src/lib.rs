@@ -27,6 +27,7 @@ use rand_chacha::ChaCha8Rng;
 use gaitlab_boat::{BoatModel, BoatParams};
 use gaitlab_core::body::{Body, Observation, Pose};
 use gaitlab_core::interruptible::Interruptible;
+use gaitlab_core::progress::Progress;
 use gaitlab_core::task::TaskParams;
 use gaitlab_core::urdf::{self, UrdfError};
 use gaitlab_lab::files::{self, FileError, PlotWriteError};
@@ -86,12 +87,10 @@ pub struct DeployRequest<'a> {
 pub struct DeployIo<'a> {
     /// Set by SIGINT or SIGTERM: the run stops at the next command, torque off.
     pub stop: Arc<AtomicBool>,
-    /// Told the --force-unvetted warning, before the robot moves.
-    pub warn: &'a dyn Fn(&str),
-    /// Told what takes time before the robot moves (the re-run of the vetting).
-    pub note: &'a dyn Fn(&str),
-    /// Called after every command of the re-run vetting (a progress bar).
-    pub on_command: &'a (dyn Fn() + Sync),
+    /// Warned of a deployment without the gate (--force-unvetted) before the robot moves;
+    /// noted what takes time before it moves (the re-run of the vetting), and ticked
+    /// after every command of that re-run.
+    pub progress: &'a dyn Progress,
     /// Where a dry run prints every packet, as hex, one per line.
     pub packets: Box<dyn std::io::Write + Send>,
 }
@@ -242,7 +241,7 @@ pub fn deploy(request: &DeployRequest, io: DeployIo) -> Result<DeployOutcome, De
         (None, _) => Some("no vetting report given".to_string()),
     };
     if let Some(why) = &gate_refusal {
-        (io.warn)(&unvetted_warning(r.rules, why));
+        io.progress.warn(&unvetted_warning(r.rules, why));
     }
     let port = r.port.map_or_else(|| map.port.clone(), str::to_string);
     let seed = r.seed.unwrap_or(file.seed);
@@ -334,12 +333,12 @@ fn pass_gate(
     };
     check(&d)?;
     let (trials, rules_label) = (report.parameters.trials, rules.label);
-    (io.note)(&format!(
+    io.progress.note(&format!(
         "re-running the vetting of {rules_label} ({trials} trial{}, up to {} commands each) before the robot moves…",
         if trials == 1 { "" } else { "s" },
         report.parameters.task.max_steps
     ));
-    reverify(&d, io.on_command)?;
+    reverify(&d, io.progress)?;
     Ok(())
 }
 

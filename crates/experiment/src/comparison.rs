@@ -11,11 +11,10 @@ use serde::Serialize;
 
 use crate::part::Part;
 use crate::summary::per_cm;
-use crate::{
-    mean_falls, median_steps_to_goal, ExperimentError, ExperimentFile, ExperimentResult, Progress,
-};
+use crate::{mean_falls, median_steps_to_goal, ExperimentError, ExperimentFile, ExperimentResult};
 use gaitlab_boat::BoatParams;
 use gaitlab_core::execution::{Controller, Execution};
+use gaitlab_core::progress::{Phase, Progress};
 use gaitlab_core::stats::median;
 use gaitlab_lab::calibration::{self, Calibration};
 use gaitlab_lab::files;
@@ -255,7 +254,7 @@ pub fn arm_experiment(exp: &ExperimentFile, arm: &crate::Arm, boat: BoatParams) 
 pub fn run(
     exp: &ExperimentFile,
     out: &Path,
-    progress: &Progress,
+    progress: &dyn Progress,
 ) -> Result<Comparison, ExperimentError> {
     let c = run_part(exp, out, progress, &mut Part::whole())?;
     Ok(c.expect("the whole run has every unit"))
@@ -268,7 +267,7 @@ pub fn run(
 pub fn run_part(
     exp: &ExperimentFile,
     out: &Path,
-    progress: &Progress,
+    progress: &dyn Progress,
     part: &mut Part,
 ) -> Result<Option<Comparison>, ExperimentError> {
     let (xml, label) = gaitlab_core::oct1b::urdf_text_or_embedded(exp.urdf.as_deref())?;
@@ -284,18 +283,16 @@ pub fn run_part(
         if cals.iter().any(|(c, _)| *c == controller) {
             continue;
         }
-        (progress.on_arm)(
-            &format!("calibrating the boat on physics ({})", controller.execution),
+        progress.start(
+            Phase::Named(&format!(
+                "calibrating the boat on physics ({})",
+                controller.execution
+            )),
             exp.calibration.transitions as u64,
         );
-        // One tick per transition measured, on the episode counter of the bar.
-        let (c, record) = calibration::run(
-            &target,
-            &exp.boat,
-            &exp.calibration,
-            &controller,
-            progress.on_episode,
-        )?;
+        // One tick per transition measured.
+        let (c, record) =
+            calibration::run(&target, &exp.boat, &exp.calibration, &controller, progress)?;
         if part.writes_units() {
             let dir = out.join(calibration_dir(&controller));
             calibration::write(&dir.join("boat-params.toml"), &c, record)?;
@@ -312,7 +309,7 @@ pub fn run_part(
         let arm_exp = arm_experiment(exp, arm, boat.clone());
         let ticks = arm_exp.seeds.len()
             * (arm_exp.episodes + arm_exp.fine_tune_episodes + arm_exp.grounding.episodes_total());
-        (progress.on_arm)(&arm.name, ticks as u64);
+        progress.start(Phase::Named(&arm.name), ticks as u64);
         let result = crate::run_part(&arm_exp, &out.join(&arm.name), progress, part)?;
         let all_seeds = if arm_exp.vet.enabled {
             arm_exp.sweep.as_ref().map_or(0, |s| s.values.len())

@@ -11,6 +11,7 @@ use crate::part::Todo;
 use crate::resume;
 use crate::transfer::{tick_read_back, Transfer};
 use crate::units::Units;
+use gaitlab_core::progress::Progress;
 use gaitlab_lab::family::Family;
 use gaitlab_lab::files::{self};
 use gaitlab_lab::outputs::{self};
@@ -70,7 +71,7 @@ fn vet_family(
     u: &Units,
     fam: &Family,
     target: &PhysicsSpec,
-    on_command: &(dyn Fn() + Sync),
+    progress: &dyn Progress,
 ) -> Result<Vec<FamilyVet>, ExperimentError> {
     let exp = u.exp;
     let rules = u.rule_sets;
@@ -103,7 +104,7 @@ fn vet_family(
         })
         .collect();
     for robot in done.iter().flatten() {
-        tick_read_back(exp, robot.len(), on_command);
+        tick_read_back(exp, robot.len(), progress);
     }
     let pairs: Vec<(usize, usize)> = (0..members.len())
         .filter(|&j| done[j].is_none() && todo(j) == Todo::Do)
@@ -129,7 +130,7 @@ fn vet_family(
                     replay: false,
                     ..exp.vet.clone()
                 },
-                on_command,
+                progress,
             )?;
             files::write_atomic(&dir(j).join(&names[i].0), v.report.to_json().as_bytes())?;
             let mut n = left[j].lock().expect("no worker panics holding the lock");
@@ -175,9 +176,9 @@ pub(crate) fn run_family(
     u: &Units,
     fam: &Family,
     target: &PhysicsSpec,
-    on_command: &(dyn Fn() + Sync),
+    progress: &dyn Progress,
 ) -> Result<Vec<FamilyVet>, ExperimentError> {
-    let family = vet_family(u, fam, target, on_command)?;
+    let family = vet_family(u, fam, target, progress)?;
     let mut rows = Vec::new();
     for f in &family {
         for v in &f.transfers {

@@ -35,7 +35,7 @@ pub mod units;
 pub use family::{overrides_label, FamilyRow, FamilyVet};
 pub use file::{Arm, ExperimentError, ExperimentFile, Sweep};
 pub use part::{Part, Shard};
-pub use protocol::{learn_all, run, run_part, Progress};
+pub use protocol::{learn_all, run, run_part};
 pub use summary::{ExperimentResult, FamilyCounts};
 pub use sweep::SweepRow;
 pub use transfer::{mean_falls, median_steps_to_goal, Transfer};

@@ -19,6 +19,7 @@ use gaitlab_lab::files::{self};
 use std::time::Instant;
 
 use gaitlab_core::history::falls;
+use gaitlab_core::progress::{Phase, Progress};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::urdf::{self};
 use gaitlab_lab::grounding::file::{CorrectionsFile, CORRECTIONS_SCHEMA};
@@ -35,16 +36,17 @@ use rayon::prelude::*;
 /// The learning part of the protocol: one run per seed, in parallel, no outputs. Runs
 /// that learn on physics (`learn_on = "physics"`) or are fine-tuned there use the
 /// nominal robot `target`, executing commands under the experiment's controller.
+/// `progress` ticks after every episode.
 pub fn learn_all(
     exp: &ExperimentFile,
     robot: &RobotSpec,
     target: &PhysicsSpec,
-    on_episode: &(dyn Fn() + Sync),
+    progress: &dyn Progress,
 ) -> Result<Vec<LearningRun>, ExperimentError> {
     let runs: Vec<_> = exp
         .seeds
         .par_iter()
-        .map(|&seed| learn_seed(exp, robot, target, seed, on_episode).map(|(run, _)| run))
+        .map(|&seed| learn_seed(exp, robot, target, seed, progress).map(|(run, _)| run))
         .collect();
     runs.into_iter().collect()
 }
@@ -72,49 +74,38 @@ fn learn_seed(
     robot: &RobotSpec,
     target: &PhysicsSpec,
     seed: u64,
-    on_episode: &(dyn Fn() + Sync),
+    progress: &dyn Progress,
 ) -> Result<(LearningRun, Vec<Round>), ExperimentError> {
     let params = exp.learning_params();
     let physics = || -> Result<_, ExperimentError> {
         Ok(target.model()?.with_controller(params.controller.clone()))
     };
-    let tick = &mut |_: &_| on_episode();
     let run = match exp.learn_on {
-        LearnOn::Boat => learn(robot, &params, seed, exp.episodes, tick),
-        LearnOn::Physics => learn_on(&mut physics()?, &params, seed, exp.episodes, tick)?,
+        LearnOn::Boat => learn(robot, &params, seed, exp.episodes, progress),
+        LearnOn::Physics => learn_on(&mut physics()?, &params, seed, exp.episodes, progress)?,
     };
     let mut run = match exp.fine_tune_episodes {
         0 => run,
-        k => fine_tune(run, &mut physics()?, k, tick)?,
+        k => fine_tune(run, &mut physics()?, k, progress)?,
     };
     if exp.grounding.rounds == 0 {
         return Ok((run, Vec::new()));
     }
     let members = grounding_family(exp);
     let family: Vec<PhysicsSpec> = members.iter().map(|o| target.with_overrides(o)).collect();
-    let rounds = ground(&mut run, robot, target, &family, &exp.grounding, tick)?;
+    let rounds = ground(&mut run, robot, target, &family, &exp.grounding, progress)?;
     Ok((run, rounds))
 }
 
-/// Progress callbacks of [`run`]: after every episode of every learning run, and after
-/// every command of every vetting trial.
-pub struct Progress<'a> {
-    /// Called when a phase of a comparison starts: (what, units of work it will tick on
-    /// `on_episode`): the calibration (transitions), then each arm (its episodes).
-    pub on_arm: &'a (dyn Fn(&str, u64) + Sync),
-    pub on_episode: &'a (dyn Fn() + Sync),
-    /// Called once with the vetting's command budget (seeds × trials × max_steps, times
-    /// 1 + the sweep's values + the family's robots) before vetting starts.
-    pub on_vet_start: &'a (dyn Fn(u64) + Sync),
-    pub on_command: &'a (dyn Fn() + Sync),
-}
-
 /// Run every seed, writing each run's outputs to `out/seed-<n>/` (its vetting in
-/// `out/seed-<n>/vet/`) and the summary to `out/`.
+/// `out/seed-<n>/vet/`) and the summary to `out/`. `progress` ticks after every episode
+/// of every learning run; then hears [`Phase::Vetting`] start, with the vetting's command
+/// budget (seeds × trials × max_steps, times 1 + the sweep's values + the family's
+/// robots), and ticks after every command of every vetting trial.
 pub fn run(
     exp: &ExperimentFile,
     out: &Path,
-    progress: &Progress,
+    progress: &dyn Progress,
 ) -> Result<ExperimentResult, ExperimentError> {
     Ok(run_part(exp, out, progress, &Part::whole())?.expect("the whole run has every unit"))
 }
@@ -125,7 +116,7 @@ pub fn run(
 pub fn run_part(
     exp: &ExperimentFile,
     out: &Path,
-    progress: &Progress,
+    progress: &dyn Progress,
     part: &Part,
 ) -> Result<Option<ExperimentResult>, ExperimentError> {
     // Read once: the boat's robot spec and the physics model both come from this text.
@@ -158,7 +149,7 @@ pub fn run_part(
                 out,
             };
             match part.seed_unit(i) {
-                Todo::Do => unit.run(&robot, &nominal, progress.on_episode).map(Some),
+                Todo::Do => unit.run(&robot, &nominal, progress).map(Some),
                 Todo::Read | Todo::Skip => Ok(unit.read(part)),
             }
         })
@@ -190,18 +181,10 @@ pub fn run_part(
         let passes = 1
             + exp.sweep.as_ref().map_or(0, |s| s.values.len()) as u64
             + exp.family.as_ref().map_or(0, |f| f.robots) as u64;
-        (progress.on_vet_start)(per_pass * passes);
+        progress.start(Phase::Vetting, per_pass * passes);
         let target = nominal;
         let started = Instant::now();
-        transfers = vet_nominal(
-            exp,
-            &key,
-            &seed_rules,
-            out,
-            part,
-            &target,
-            progress.on_command,
-        )?;
+        transfers = vet_nominal(exp, &key, &seed_rules, out, part, &target, progress)?;
         match &rule_sets {
             Some(rule_sets) => {
                 let units = Units {
@@ -212,10 +195,10 @@ pub fn run_part(
                     part,
                 };
                 if let Some(sw) = &exp.sweep {
-                    sweep = run_sweep(&units, sw, &target, progress.on_command)?;
+                    sweep = run_sweep(&units, sw, &target, progress)?;
                 }
                 if let Some(fam) = &exp.family {
-                    family = run_family(&units, fam, &target, progress.on_command)?;
+                    family = run_family(&units, fam, &target, progress)?;
                 }
             }
             // Not every seed learned yet (another shard's): this part's sweep and family
@@ -321,18 +304,18 @@ impl LearningUnit<'_> {
         &self,
         robot: &RobotSpec,
         target: &PhysicsSpec,
-        on_episode: &(dyn Fn() + Sync),
+        progress: &dyn Progress,
     ) -> Result<LearnedUnit, ExperimentError> {
         let (exp, seed, dir, hash) = (self.exp, self.seed, self.dir(), self.hash());
         if units::is_complete(&dir, &hash) {
             if let Some(done) = resume::load_learned(&dir, exp.episodes) {
                 for _ in 0..exp.episodes + exp.fine_tune_episodes + exp.grounding.episodes_total() {
-                    on_episode();
+                    progress.tick();
                 }
                 return Ok(done);
             }
         }
-        let (run, rounds) = learn_seed(exp, robot, target, seed, on_episode)?;
+        let (run, rounds) = learn_seed(exp, robot, target, seed, progress)?;
         let urdf_label = target.urdf_label;
         let (_, file) = outputs::write_run(&dir, &run, urdf_label, &exp.trajectory_episodes)?;
         if !rounds.is_empty() {
@@ -381,7 +364,7 @@ fn vet_nominal(
     out: &Path,
     part: &Part,
     target: &PhysicsSpec,
-    on_command: &(dyn Fn() + Sync),
+    progress: &dyn Progress,
 ) -> Result<Vec<Option<Transfer>>, ExperimentError> {
     let done: Vec<_> = seed_rules
         .par_iter()
@@ -403,7 +386,7 @@ fn vet_nominal(
             if units::is_complete(&dir, &hash) {
                 let name = [("vetting.json".to_string(), seed)];
                 if let Some(mut t) = resume::load_transfers(&dir, &name) {
-                    tick_read_back(exp, 1, on_command);
+                    tick_read_back(exp, 1, progress);
                     return Ok(Some(t.remove(0)));
                 }
             }
@@ -411,7 +394,7 @@ fn vet_nominal(
                 part.note_missing(&dir);
                 return Ok(None);
             }
-            let v = vet_one(exp, r, target, on_command)?;
+            let v = vet_one(exp, r, target, progress)?;
             vetting::write_vetting(&dir, &v, &exp.task)?;
             units::mark(&dir, &format!("vetting, seed {seed}"), &hash)?;
             Ok::<_, ExperimentError>(Some(Transfer {

@@ -12,6 +12,7 @@ use crate::transfer::{
     mean_falls, median_steps_to_goal, tick_read_back, to_transfers, vet_all, Transfer,
 };
 use crate::units::Units;
+use gaitlab_core::progress::Progress;
 use gaitlab_lab::files::{self};
 use gaitlab_lab::outputs::{self, OutputError};
 use gaitlab_lab::units;
@@ -56,7 +57,7 @@ pub(crate) fn run_sweep(
     u: &Units,
     sw: &Sweep,
     target: &PhysicsSpec,
-    on_command: &(dyn Fn() + Sync),
+    progress: &dyn Progress,
 ) -> Result<Vec<SweepRow>, ExperimentError> {
     let exp = u.exp;
     let mut sweep = Vec::new();
@@ -79,7 +80,7 @@ pub(crate) fn run_sweep(
             .flatten();
         let vetted = match loaded {
             Some(v) => {
-                tick_read_back(exp, v.len(), on_command);
+                tick_read_back(exp, v.len(), progress);
                 v
             }
             None if todo == Todo::Read => {
@@ -90,7 +91,7 @@ pub(crate) fn run_sweep(
                 let mut o = exp.set.clone();
                 o.set(&sw.parameter, value)?;
                 let t = target.with_overrides(&o);
-                let vetted = to_transfers(vet_all(exp, u.rule_sets, &t, on_command)?, u.rule_sets);
+                let vetted = to_transfers(vet_all(exp, u.rule_sets, &t, progress)?, u.rule_sets);
                 for v in &vetted {
                     files::write_atomic(
                         &dir.join(format!("seed-{}.vetting.json", v.seed)),

@@ -1,6 +1,7 @@
 //! One rule set's transfer (its vetting) and the statistics the tables take over trials.
 
 use crate::file::ExperimentFile;
+use gaitlab_core::progress::Progress;
 use gaitlab_lab::ruleset::RuleSetText;
 use gaitlab_lab::vetting::{self, TrialReport, VetError, VetReport, Vetting};
 use gaitlab_physics::PhysicsSpec;
@@ -38,16 +39,12 @@ pub fn mean_falls(trials: &[&TrialReport]) -> f64 {
     trials.iter().map(|t| t.falls as f64).sum::<f64>() / trials.len().max(1) as f64
 }
 
-/// Tick `on_command` once per command of `rule_sets` vettings read back from a complete
+/// Tick `progress` once per command of `rule_sets` vettings read back from a complete
 /// unit instead of run (`--resume`): each would have ticked trials × max_steps, so the
 /// experiment's vetting bar, whose budget counts every vetting, still fills.
-pub(crate) fn tick_read_back(
-    exp: &ExperimentFile,
-    rule_sets: usize,
-    on_command: &(dyn Fn() + Sync),
-) {
+pub(crate) fn tick_read_back(exp: &ExperimentFile, rule_sets: usize, progress: &dyn Progress) {
     for _ in 0..rule_sets * exp.vet.trials * exp.task.max_steps {
-        on_command();
+        progress.tick();
     }
 }
 
@@ -56,7 +53,7 @@ pub(crate) fn vet_one(
     exp: &ExperimentFile,
     RuleSetText { file, text }: &RuleSetText,
     target: &PhysicsSpec,
-    on_command: &(dyn Fn() + Sync),
+    progress: &dyn Progress,
 ) -> Result<Vetting, VetError> {
     vetting::vet(
         file,
@@ -64,7 +61,7 @@ pub(crate) fn vet_one(
         &format!("seed-{}/rules.json", file.seed),
         target,
         &exp.vet,
-        on_command,
+        progress,
     )
 }
 
@@ -75,14 +72,14 @@ pub(crate) fn vet_all(
     exp: &ExperimentFile,
     rules: &[RuleSetText],
     target: &PhysicsSpec,
-    on_command: &(dyn Fn() + Sync),
+    progress: &dyn Progress,
 ) -> Result<Vec<Vetting>, VetError> {
     let mut exp = exp.clone();
     exp.vet.replay = false;
     let exp = &exp;
     let vetted: Vec<_> = rules
         .par_iter()
-        .map(|r| vet_one(exp, r, target, on_command))
+        .map(|r| vet_one(exp, r, target, progress))
         .collect();
     vetted.into_iter().collect()
 }

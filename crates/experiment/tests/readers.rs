@@ -7,6 +7,7 @@
 use std::path::Path;
 
 use gaitlab_core::oct1b::EMBEDDED_URDF_LABEL;
+use gaitlab_core::progress::Silent;
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_experiment::ExperimentFile;
 use gaitlab_lab::learning::{learn, LearningParams};
@@ -23,7 +24,7 @@ fn valid_rules() -> String {
         &LearningParams::default(),
         7,
         3,
-        &mut |_| {},
+        &Silent,
     );
     RuleSetFile::from_run(&run, EMBEDDED_URDF_LABEL)
         .to_json()

@@ -21,6 +21,7 @@ use crate::markdown::{Align::*, Table};
 use crate::outputs::{write_csv, write_json, OutputError};
 use gaitlab_core::action::{Command, N_COMMANDS, N_LEGS};
 use gaitlab_core::body::{Body, Pose};
+use gaitlab_core::progress::{Phase, Progress};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::stability::{command_margin, is_stable};
 use gaitlab_physics::overrides::Overrides;
@@ -358,26 +359,26 @@ pub fn cross_check(
     make_model: &(dyn Fn() -> Result<PhysicsModel, PhysicsError> + Sync),
     commands: &[Command],
     min_margin: f64,
-    on_done: &(dyn Fn() + Sync),
+    progress: &dyn Progress,
 ) -> Result<(CrossCheck, Vec<CrossCheckRow>), PhysicsError> {
     let options = CrossCheckOptions {
         min_margin,
         ..CrossCheckOptions::default()
     };
-    cross_check_with(robot, make_model, commands, &options, on_done)
+    cross_check_with(robot, make_model, commands, &options, progress)
 }
 
 /// Judge every command with both models: the boat margin from `robot`, the physics
 /// verdict from a model built by `make_model` once per chunk of commands. Rows come in
 /// the order of `commands` and, since every reset builds a fresh world, are
-/// bit-identical whatever the number of chunks or threads. `on_done` is called once per
-/// command (a progress bar). The first physics error, in command order, is returned.
+/// bit-identical whatever the number of chunks or threads. `progress` ticks once per
+/// command. The first physics error, in command order, is returned.
 pub fn cross_check_with(
     robot: &RobotSpec,
     make_model: &(dyn Fn() -> Result<PhysicsModel, PhysicsError> + Sync),
     commands: &[Command],
     options: &CrossCheckOptions,
-    on_done: &(dyn Fn() + Sync),
+    progress: &dyn Progress,
 ) -> Result<(CrossCheck, Vec<CrossCheckRow>), PhysicsError> {
     let chunks = options
         .chunks
@@ -393,7 +394,7 @@ pub fn cross_check_with(
             part.iter()
                 .map(|c| {
                     let physics = run_physics(&mut model, c, options.placement)?;
-                    on_done();
+                    progress.tick();
                     Ok(CrossCheckRow::new(
                         c,
                         command_margin(robot, c),
@@ -585,14 +586,6 @@ pub struct CrossCheckRequest<'a> {
     pub out: Option<&'a Path>,
 }
 
-/// What the caller hears of a running cross-check (a progress bar).
-pub struct RunProgress<'a> {
-    /// Once the inputs are loaded and the judging starts: the number of commands.
-    pub on_start: &'a dyn Fn(u64),
-    /// Once per command judged, from any worker thread.
-    pub on_command: &'a (dyn Fn() + Sync),
-}
-
 /// A cross-check done and written.
 #[derive(Clone, Debug)]
 pub struct CrossCheckOutcome {
@@ -621,10 +614,11 @@ pub enum CrossCheckError {
 /// Run the cross-check of `request` and write, to its directory, crosscheck.json (the
 /// URDF, overrides and physics parameters used, then the summary), crosscheck.csv (one
 /// row per command) and margins.svg (the two margins of every upright command). Inputs
-/// are checked, in flag order, before any physics runs.
+/// are checked, in flag order, before any physics runs; then `progress` hears the phase
+/// "boat vs physics" start and a tick per command.
 pub fn run_and_write(
     request: &CrossCheckRequest,
-    progress: &RunProgress,
+    progress: &dyn Progress,
 ) -> Result<CrossCheckOutcome, CrossCheckError> {
     let r = request;
     if !r.min_margin.is_finite() {
@@ -643,9 +637,9 @@ pub fn run_and_write(
         placement: r.placement,
         chunks: None,
     };
-    (progress.on_start)(commands.len() as u64);
-    let (mut check, rows) =
-        cross_check_with(&robot, &make, &commands, &options, progress.on_command)?;
+    // Once the inputs are loaded, so that an error in them comes before any progress.
+    progress.start(Phase::Named("boat vs physics"), commands.len() as u64);
+    let (mut check, rows) = cross_check_with(&robot, &make, &commands, &options, progress)?;
     check.seed = Some(r.seed);
     let dir = r
         .out

@@ -15,6 +15,7 @@ use gaitlab_boat::{BoatModel, BoatParams};
 use gaitlab_core::body::Body;
 use gaitlab_core::execution::Controller;
 use gaitlab_core::history::{EpisodeRecord, StepRecord};
+use gaitlab_core::progress::Progress;
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::stats::median;
 use gaitlab_core::task::TaskParams;
@@ -70,17 +71,17 @@ pub struct LearningRun {
     pub steps: Vec<StepRecord>,
 }
 
-/// Learn for `episodes` episodes from `seed`. `on_episode` is told after each episode.
+/// Learn for `episodes` episodes from `seed`. `progress` ticks after each episode.
 pub fn learn(
     robot: &RobotSpec,
     params: &LearningParams,
     seed: u64,
     episodes: usize,
-    on_episode: &mut dyn FnMut(&EpisodeRecord),
+    progress: &dyn Progress,
 ) -> LearningRun {
     let mut body = BoatModel::for_run(robot.clone(), params.boat.clone(), seed)
         .with_controller(params.controller.clone());
-    learn_on(&mut body, params, seed, episodes, on_episode).unwrap_or_else(|never| match never {})
+    learn_on(&mut body, params, seed, episodes, progress).unwrap_or_else(|never| match never {})
 }
 
 /// Learn from scratch for `episodes` episodes on `body` (stream 0 of `seed`, as [`learn`]
@@ -91,7 +92,7 @@ pub fn learn_on<B: Body>(
     params: &LearningParams,
     seed: u64,
     episodes: usize,
-    on_episode: &mut dyn FnMut(&EpisodeRecord),
+    progress: &dyn Progress,
 ) -> Result<LearningRun, B::Error> {
     let mut run = LearningRun {
         seed,
@@ -101,7 +102,7 @@ pub fn learn_on<B: Body>(
         steps: Vec::new(),
     };
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    more_episodes(&mut run, body, &mut rng, episodes, on_episode)?;
+    more_episodes(&mut run, body, &mut rng, episodes, progress)?;
     Ok(run)
 }
 
@@ -116,11 +117,11 @@ pub fn fine_tune<B: Body>(
     mut run: LearningRun,
     body: &mut B,
     episodes: usize,
-    on_episode: &mut dyn FnMut(&EpisodeRecord),
+    progress: &dyn Progress,
 ) -> Result<LearningRun, B::Error> {
     let mut rng = ChaCha8Rng::seed_from_u64(run.seed);
     rng.set_stream(FINE_TUNE_STREAM);
-    more_episodes(&mut run, body, &mut rng, episodes, on_episode)?;
+    more_episodes(&mut run, body, &mut rng, episodes, progress)?;
     Ok(run)
 }
 
@@ -130,7 +131,7 @@ pub(crate) fn more_episodes<B: Body>(
     body: &mut B,
     rng: &mut ChaCha8Rng,
     episodes: usize,
-    on_episode: &mut dyn FnMut(&EpisodeRecord),
+    progress: &dyn Progress,
 ) -> Result<(), B::Error> {
     let first = run.history.len() + 1;
     for e in first..first + episodes {
@@ -143,7 +144,7 @@ pub(crate) fn more_episodes<B: Body>(
             rng,
             &mut |s| run.steps.push(s.clone()),
         )?;
-        on_episode(&rec);
+        progress.tick();
         run.history.push(rec);
     }
     Ok(())

@@ -5,6 +5,7 @@
 use gaitlab_boat::{motion, BoatParams, TurnConvention};
 use gaitlab_core::action::Command;
 use gaitlab_core::execution::{Controller, Execution};
+use gaitlab_core::progress::Silent;
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_lab::calibration::{self, design, DesignSettings, Measurement, Sample, Transition};
 use gaitlab_physics::Overrides;
@@ -161,7 +162,7 @@ fn against_physics_the_fit_reports_its_residuals() {
     let o = Overrides::default();
     let p = PhysicsParams::default();
     let target = PhysicsSpec::embedded(&o, &p);
-    let m = calibration::measure(&target, &d, &Controller::default(), &|| {}).unwrap();
+    let m = calibration::measure(&target, &d, &Controller::default(), &Silent).unwrap();
     assert_eq!(m.len(), 60);
     // Example 1 on physics: 7.6 cm forward (docs/physics.md).
     let e1 = &m[0];
@@ -176,7 +177,7 @@ fn against_physics_the_fit_reports_its_residuals() {
     assert!(r.explained_dv > 0.3 && r.explained_dtheta > 0.3, "{r:?}");
     assert!(r.rms_error_dv_cm > 0.0 && r.groups[0].transitions == 60);
     // Deterministic.
-    let again = calibration::measure(&target, &d, &Controller::default(), &|| {}).unwrap();
+    let again = calibration::measure(&target, &d, &Controller::default(), &Silent).unwrap();
     assert_eq!(m, again);
 }
 

@@ -3,11 +3,11 @@
 //! contacts of commands both models call stable.
 
 use std::collections::HashSet;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use gaitlab_boat::BoatParams;
 use gaitlab_core::action::{Command, Leg, N_COMMANDS, N_LEGS};
 use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
+use gaitlab_core::progress::{Counter, Silent};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_lab::crosscheck::{
     cross_check, cross_check_with, sample_commands, CrossCheck, CrossCheckOptions, CrossCheckRow,
@@ -34,7 +34,7 @@ fn check(commands: &[Command]) -> (CrossCheck, Vec<CrossCheckRow>) {
         &make_model,
         commands,
         min_margin(),
-        &|| {},
+        &Silent,
     )
     .expect("the physics model runs")
 }
@@ -79,18 +79,11 @@ fn oversized_samples_clamp_to_every_command() {
 #[test]
 fn a_cross_check_is_reproducible_and_independent_of_chunking() {
     let commands = sample_commands(40, 3);
-    let calls = AtomicUsize::new(0);
-    let on_done = || {
-        calls.fetch_add(1, Ordering::Relaxed);
-    };
+    let calls = Counter::default();
     let robot = RobotSpec::oct1b();
-    let (a, rows_a) = cross_check(&robot, &make_model, &commands, min_margin(), &on_done)
+    let (a, rows_a) = cross_check(&robot, &make_model, &commands, min_margin(), &calls)
         .expect("the physics model runs");
-    assert_eq!(
-        calls.load(Ordering::Relaxed),
-        40,
-        "on_done once per command"
-    );
+    assert_eq!(calls.ticks(), 40, "a tick per command");
     let (b, rows_b) = check(&commands);
     assert_eq!(a, b);
     assert_eq!(rows_a, rows_b);
@@ -101,7 +94,7 @@ fn a_cross_check_is_reproducible_and_independent_of_chunking() {
             chunks: Some(chunks),
             ..CrossCheckOptions::default()
         };
-        let (c, rows_c) = cross_check_with(&robot, &make_model, &commands, &options, &|| {})
+        let (c, rows_c) = cross_check_with(&robot, &make_model, &commands, &options, &Silent)
             .expect("the physics model runs");
         assert_eq!(c, a, "{chunks} chunks");
         for (x, y) in rows_c.iter().zip(&rows_a) {
@@ -204,7 +197,7 @@ fn executing_from_standing_is_an_option() {
         &make_model,
         &[Command::STANDING, cmd("11113333")],
         &options,
-        &|| {},
+        &Silent,
     )
     .expect("the physics model runs");
     assert_eq!(s.placement, Placement::FromStanding);

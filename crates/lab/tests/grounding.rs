@@ -6,6 +6,7 @@ mod common;
 
 use gaitlab_core::action::Command;
 use gaitlab_core::body::Body;
+use gaitlab_core::progress::{Counter, Silent};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_lab::grounding::{ground, measure, Grounding, Walk, POLICY_COMMANDS};
 use gaitlab_lab::learning::{learn, LearningParams};
@@ -22,7 +23,7 @@ fn target<'a>(overrides: &'a Overrides, physics: &'a PhysicsParams) -> PhysicsSp
 fn a_round_measures_the_gait_on_physics_corrects_the_boat_and_learns_on() {
     let robot = RobotSpec::oct1b();
     let params = LearningParams::default();
-    let mut run = learn(&robot, &params, 3, 20, &mut |_| {});
+    let mut run = learn(&robot, &params, 3, 20, &Silent);
     let (o, p) = (Overrides::default(), PhysicsParams::default());
     let t = target(&o, &p);
     let commands = boat_commands(run.system.clone(), &run.params, &robot, run.seed);
@@ -32,9 +33,9 @@ fn a_round_measures_the_gait_on_physics_corrects_the_boat_and_learns_on() {
         walk: Walk::Cycle,
         ..Grounding::default()
     };
-    let mut episodes = 0;
-    let rounds = ground(&mut run, &robot, &t, &[], &g, &mut |_| episodes += 1).unwrap();
-    assert_eq!(episodes, 4);
+    let episodes = Counter::default();
+    let rounds = ground(&mut run, &robot, &t, &[], &g, &episodes).unwrap();
+    assert_eq!(episodes.ticks(), 4);
     assert_eq!(run.history.len(), 24);
     assert_eq!(rounds.len(), 1);
     let r = &rounds[0];
@@ -65,7 +66,7 @@ fn a_round_measures_the_gait_on_physics_corrects_the_boat_and_learns_on() {
         ..g
     };
     let before: usize = run.params.boat.corrections.iter().map(|c| c.moves).sum();
-    let rounds = ground(&mut run, &robot, &t, &[], &g, &mut |_| {}).unwrap();
+    let rounds = ground(&mut run, &robot, &t, &[], &g, &Silent).unwrap();
     let after: usize = run.params.boat.corrections.iter().map(|c| c.moves).sum();
     assert!(rounds[0].measured >= 1 && rounds[0].measured <= POLICY_COMMANDS);
     assert_eq!(after - before, 2 * rounds[0].measured);
@@ -148,7 +149,7 @@ fn on_the_legs_boat_a_round_fits_the_gains_to_every_move_measured() {
     params.controller.execution = gaitlab_core::execution::Execution::LandLiftSweepStep;
     params.boat.min_margin = 0.02;
     params.boat.motion = gaitlab_boat::legs::MotionForm::Legs;
-    let mut run = learn(&robot, &params, 5, 20, &mut |_| {});
+    let mut run = learn(&robot, &params, 5, 20, &Silent);
     assert_eq!(
         run.params.boat.legs,
         gaitlab_boat::legs::LegsGains::default()
@@ -166,7 +167,7 @@ fn on_the_legs_boat_a_round_fits_the_gains_to_every_move_measured() {
         walk: Walk::Cycle,
         ..Grounding::default()
     };
-    ground(&mut run, &robot, &t, &[], &g, &mut |_| {}).unwrap();
+    ground(&mut run, &robot, &t, &[], &g, &Silent).unwrap();
     // The gains are the fit of exactly the moves the round measured.
     let mut model = t
         .model()

@@ -6,6 +6,7 @@ use common::{learned, vet_with};
 use gaitlab_physics::PhysicsSpec;
 
 use gaitlab_core::oct1b::{EMBEDDED_URDF_LABEL, OCT1B_URDF};
+use gaitlab_core::progress::{Counter, Silent};
 use gaitlab_lab::provenance::sha256_hex;
 use gaitlab_lab::ruleset::RuleSetText;
 use gaitlab_lab::vetting::{vet, write_vetting, VetReport, VetSettings, SCHEMA};
@@ -166,7 +167,7 @@ fn bad_settings_and_bad_models_are_errors() {
         "r.json",
         &target,
         &VetSettings::default(),
-        &|| {},
+        &Silent,
     )
     .expect_err("bad physics refused");
     assert!(e.to_string().contains("physics.dt"), "{e}");
@@ -183,7 +184,7 @@ fn bad_settings_and_bad_models_are_errors() {
         "r.json",
         &target,
         &VetSettings::default(),
-        &|| {},
+        &Silent,
     )
     .expect_err("a leg without its alpha joint refused");
     let m = e.to_string();
@@ -230,7 +231,6 @@ fn stopping_at_the_first_fall_keeps_the_verdict_and_ends_the_trial_there() {
 
 #[test]
 fn every_trial_ticks_max_steps_commands_even_when_it_stops_early() {
-    use std::sync::atomic::{AtomicUsize, Ordering};
     let RuleSetText { file, text } = learned(2, 20, 60);
     let physics = PhysicsParams::default();
     let overrides = Overrides::default();
@@ -239,13 +239,10 @@ fn every_trial_ticks_max_steps_commands_even_when_it_stops_early() {
         stop_at_fall: true,
         ..settings(3, Mode::Learning)
     };
-    let ticks = AtomicUsize::new(0);
-    let v = vet(&file, text.as_bytes(), "rules.json", &target, &s, &|| {
-        ticks.fetch_add(1, Ordering::Relaxed);
-    })
-    .unwrap();
+    let ticks = Counter::default();
+    let v = vet(&file, text.as_bytes(), "rules.json", &target, &s, &ticks).unwrap();
     // The progress budget is trials × max_steps; it is met exactly.
-    assert_eq!(ticks.load(Ordering::Relaxed), 3 * 60);
+    assert_eq!(ticks.ticks(), 3 * 60);
     // And the test means something: a trial ended before its 60 commands.
     let run: usize = v.report.trials.iter().map(|t| t.steps).sum();
     assert!(run < 3 * 60, "no trial stopped early: {run} commands");

@@ -11,6 +11,7 @@ use serde::Serialize;
 use gaitlab_core::action::{Command, LegAction, N_LEGS};
 use gaitlab_core::body::{Body, Pose};
 use gaitlab_core::execution::Controller;
+use gaitlab_core::progress::Progress;
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_lab::calibration::design::{design, DesignSettings};
 use gaitlab_lab::calibration::measure::measure;
@@ -64,11 +65,12 @@ pub struct Standing {
 }
 
 /// Reset each command's model in `11111111`, execute the command (no set-back: the
-/// verdict is the move's), and record whether it ended stable. `on_done` after each.
+/// verdict is the move's), and record whether it ended stable. `progress` ticks after
+/// each.
 pub fn from_standing(
     target: &PhysicsSpec,
     commands: &[Command],
-    on_done: &(dyn Fn() + Sync),
+    progress: &dyn Progress,
 ) -> Result<Standing, PhysicsError> {
     target.model()?;
     let runs: Vec<_> = commands
@@ -78,7 +80,7 @@ pub fn from_standing(
             let mut m = target.model()?;
             m.reset(&Command::STANDING, Pose::default())?;
             let o = m.move_to(c)?;
-            on_done();
+            progress.tick();
             Ok::<_, PhysicsError>((
                 o.stable,
                 m.sim_time(),
@@ -112,7 +114,7 @@ pub fn design_moves(
     target: &PhysicsSpec,
     robot: &RobotSpec,
     transitions: usize,
-    on_done: &(dyn Fn() + Sync),
+    progress: &dyn Progress,
 ) -> Result<Vec<Move>, PhysicsError> {
     let settings = DesignSettings {
         transitions,
@@ -120,7 +122,7 @@ pub fn design_moves(
     };
     let controller = Controller::default();
     let moves = design(robot, &settings, controller.execution);
-    Ok(measure(target, &moves, &controller, on_done)?
+    Ok(measure(target, &moves, &controller, progress)?
         .into_iter()
         .map(|m| (m.dv_cm, m.lateral_cm, m.dtheta_deg, m.fell))
         .collect())
@@ -142,7 +144,7 @@ pub fn vet_rule_sets(
     target: &PhysicsSpec,
     rule_sets: &[RuleSetText],
     mode: Mode,
-    on_command: &(dyn Fn() + Sync),
+    progress: &dyn Progress,
 ) -> Result<Vec<RuleSetRun>, VetError> {
     let settings = VetSettings {
         mode,
@@ -157,7 +159,7 @@ pub fn vet_rule_sets(
                 &format!("seed-{}/rules.json", file.seed),
                 target,
                 &settings,
-                on_command,
+                progress,
             )?;
             let t = &v.report.trials[0];
             Ok(RuleSetRun {

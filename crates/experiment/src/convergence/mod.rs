@@ -25,6 +25,7 @@ use crate::protocol::learn_all;
 use crate::{ExperimentError, ExperimentFile};
 use gaitlab_core::action::Command;
 use gaitlab_core::oct1b::EMBEDDED_URDF_LABEL;
+use gaitlab_core::progress::{Phase, Progress, Silent};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_lab::crosscheck::sample_commands;
 use gaitlab_lab::files::{self, FileError};
@@ -62,14 +63,6 @@ pub enum ConvergenceError {
     Write(#[from] FileError),
 }
 
-/// What the caller hears of a running study (a progress bar).
-pub struct StudyProgress<'a> {
-    /// A phase starts: its name and the units it will tick.
-    pub on_phase: &'a dyn Fn(&str, u64),
-    /// One unit done (a command, a move, a vetting command), from any thread.
-    pub on_unit: &'a (dyn Fn() + Sync),
-}
-
 /// One row of `timing.csv`: what a setting's from-standing commands cost in wall-clock
 /// time. The one output of a study that is not reproducible.
 #[derive(Clone, Debug, Serialize)]
@@ -82,10 +75,12 @@ pub struct Timing {
 }
 
 /// Run `study` and write `convergence.json`, `convergence.md` and `timing.csv` to `out`.
+/// `progress` hears each phase of each setting start (named, with its units) and ticks
+/// per unit (a command, a move, a vetting command).
 pub fn run_and_write(
     study: &StudyFile,
     out: &Path,
-    progress: &StudyProgress,
+    progress: &dyn Progress,
 ) -> Result<Study, ConvergenceError> {
     let robot = RobotSpec::oct1b();
     let rule_sets = match &study.rule_sets {
@@ -143,7 +138,7 @@ pub fn run_and_write(
 fn learn_rule_sets(path: &Path, robot: &RobotSpec) -> Result<Vec<RuleSetText>, ConvergenceError> {
     let exp = ExperimentFile::load(path)?;
     let overrides = Overrides::default();
-    let runs = learn_all(&exp, robot, &embedded(&exp.physics, &overrides), &|| ())?;
+    let runs = learn_all(&exp, robot, &embedded(&exp.physics, &overrides), &Silent)?;
     runs.iter()
         .map(|run| {
             RuleSetText::encode(RuleSetFile::from_run(run, EMBEDDED_URDF_LABEL))
@@ -165,7 +160,7 @@ fn measure_setting(
     overrides: &Overrides,
     robot: &RobotSpec,
     commands: &[Command],
-    progress: &StudyProgress,
+    progress: &dyn Progress,
     timings: &mut Vec<Timing>,
 ) -> Result<Measured, ConvergenceError> {
     let label = setting.label();
@@ -176,8 +171,11 @@ fn measure_setting(
         source: Box::new(source),
     };
     let example_1 = example_1(&target).map_err(err)?;
-    (progress.on_phase)(&format!("{label}: from standing"), commands.len() as u64);
-    let standing = from_standing(&target, commands, progress.on_unit).map_err(err)?;
+    progress.start(
+        Phase::Named(&format!("{label}: from standing")),
+        commands.len() as u64,
+    );
+    let standing = from_standing(&target, commands, progress).map_err(err)?;
     if !commands.is_empty() {
         timings.push(Timing {
             setting: label.clone(),
@@ -187,8 +185,11 @@ fn measure_setting(
             real_time_factor: standing.simulated_s / standing.busy_s.max(1e-9),
         });
     }
-    (progress.on_phase)(&format!("{label}: moves"), study.transitions as u64);
-    let moves = design_moves(&target, robot, study.transitions, progress.on_unit).map_err(err)?;
+    progress.start(
+        Phase::Named(&format!("{label}: moves")),
+        study.transitions as u64,
+    );
+    let moves = design_moves(&target, robot, study.transitions, progress).map_err(err)?;
     Ok(Measured {
         setting: *setting,
         example_1,
@@ -204,7 +205,7 @@ fn vet_setting(
     m: &mut Measured,
     overrides: &Overrides,
     rule_sets: &[RuleSetText],
-    progress: &StudyProgress,
+    progress: &dyn Progress,
 ) -> Result<(), ConvergenceError> {
     let label = m.setting.label();
     let physics = m.setting.params();
@@ -217,8 +218,11 @@ fn vet_setting(
         (Mode::Frozen, &mut m.frozen),
         (Mode::Learning, &mut m.learning),
     ] {
-        (progress.on_phase)(&format!("{label}: rule sets, {mode:?}"), budget);
-        let runs = vet_rule_sets(&target, rule_sets, mode, progress.on_unit).map_err(|source| {
+        progress.start(
+            Phase::Named(&format!("{label}: rule sets, {mode:?}")),
+            budget,
+        );
+        let runs = vet_rule_sets(&target, rule_sets, mode, progress).map_err(|source| {
             ConvergenceError::Vet {
                 setting: label.clone(),
                 source: Box::new(source),

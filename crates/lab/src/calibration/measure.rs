@@ -3,6 +3,7 @@
 
 use gaitlab_core::body::{Body, Pose};
 use gaitlab_core::execution::{Controller, Execution};
+use gaitlab_core::progress::Progress;
 use gaitlab_physics::PhysicsError;
 use gaitlab_physics::PhysicsSpec;
 use rayon::prelude::*;
@@ -26,13 +27,13 @@ pub struct Measurement {
 }
 
 /// Execute every transition on the physics model under `controller`, each on a fresh
-/// model settled in its `from` stance, in parallel; `on_done` is told after each. Results keep the design's
-/// order and do not depend on scheduling.
+/// model settled in its `from` stance, in parallel; `progress` ticks after each. Results
+/// keep the design's order and do not depend on scheduling.
 pub fn measure(
     target: &PhysicsSpec,
     transitions: &[Transition],
     controller: &Controller,
-    on_done: &(dyn Fn() + Sync),
+    progress: &dyn Progress,
 ) -> Result<Vec<Measurement>, PhysicsError> {
     target.model()?; // a bad URDF or override fails before any thread starts
     let runs: Vec<_> = transitions
@@ -42,7 +43,7 @@ pub fn measure(
             let start = m.reset(&t.from, Pose::default())?.pose.unwrap_or_default();
             let o = m.move_to(&t.to)?;
             let end = o.pose.unwrap_or_default();
-            on_done();
+            progress.tick();
             let d = start.displacement_to(&end);
             Ok(Measurement {
                 transition: t.clone(),

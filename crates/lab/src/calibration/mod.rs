@@ -39,6 +39,7 @@ use crate::outputs::{self, OutputError};
 use crate::provenance::{sha256_hex, Hashed};
 use gaitlab_boat::BoatParams;
 use gaitlab_core::execution::Controller;
+use gaitlab_core::progress::Progress;
 use gaitlab_physics::PhysicsError;
 use gaitlab_plot::{self as plot, PredictionPanel};
 
@@ -73,14 +74,14 @@ pub fn run(
     base: &BoatParams,
     settings: &DesignSettings,
     controller: &Controller,
-    on_done: &(dyn Fn() + Sync),
+    progress: &dyn Progress,
 ) -> Result<(Calibration, CalibrationRecord), CalibrationError> {
     settings.validate().map_err(CalibrationError::Settings)?;
     // The design's stability filter uses the robot measured, overrides included.
     let (robot, model) = target.robot_and_model()?;
     let physics = model.params().clone();
     let transitions = design(&robot, settings, controller.execution);
-    let measured = measure(target, &transitions, controller, on_done)?;
+    let measured = measure(target, &transitions, controller, progress)?;
     let fitted = measured.iter().filter(|m| !m.fell).count();
     if fitted < MIN_TRANSITIONS {
         return Err(CalibrationError::TooFewTransitions {
@@ -99,7 +100,7 @@ pub fn run(
             controller,
             &c.params,
             (settings.table_moves, settings.min_margin, settings.seed),
-            on_done,
+            progress,
         )?;
         c.params.table = entries;
         c.table_fit = Some(fit);

@@ -16,6 +16,7 @@ use gaitlab_boat::table::{build_table, move_key, MeasuredMove, MotionEntry, Moti
 use gaitlab_boat::{phase_supports, predict, stroke_counts, BoatParams};
 use gaitlab_core::action::{Command, N_COMMANDS};
 use gaitlab_core::execution::{Controller, Execution};
+use gaitlab_core::progress::Progress;
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::stability::MarginTable;
 use gaitlab_physics::PhysicsError;
@@ -89,10 +90,10 @@ pub fn measure_table(
     controller: &Controller,
     linear: &BoatParams,
     (moves, min_margin, seed): (usize, f64, u64),
-    on_done: &(dyn Fn() + Sync),
+    progress: &dyn Progress,
 ) -> Result<(Vec<MotionEntry>, TableFit), PhysicsError> {
     let design = random_moves(robot, controller.execution, moves, min_margin, seed);
-    let measured = measure(target, &design, controller, on_done)?;
+    let measured = measure(target, &design, controller, progress)?;
     Ok(table_from(&measured, controller.execution, linear))
 }
 

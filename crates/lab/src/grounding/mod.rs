@@ -22,7 +22,7 @@ use gaitlab_boat::corrections::{merge, Measurement};
 use gaitlab_boat::legs::{fit_gains, MotionForm};
 use gaitlab_core::action::Command;
 use gaitlab_core::body::Body;
-use gaitlab_core::history::EpisodeRecord;
+use gaitlab_core::progress::Progress;
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_lcs::episode::{run_episode, Mode};
 use gaitlab_physics::PhysicsModel;
@@ -226,7 +226,7 @@ pub fn ground(
     target: &PhysicsSpec,
     family: &[PhysicsSpec],
     g: &Grounding,
-    on_episode: &mut dyn FnMut(&EpisodeRecord),
+    progress: &dyn Progress,
 ) -> Result<Vec<Round>, VetError> {
     let mut bodies = vec![target.model()?];
     if g.family {
@@ -284,7 +284,7 @@ pub fn ground(
         let mut rng = ChaCha8Rng::seed_from_u64(run.seed);
         rng.set_stream(round_stream(r));
         let before = run.history.len();
-        more_episodes(run, &mut boat, &mut rng, g.episodes, on_episode)
+        more_episodes(run, &mut boat, &mut rng, g.episodes, progress)
             .unwrap_or_else(|never| match never {});
         rounds.push(Round {
             round: r,

@@ -17,6 +17,7 @@ use crate::vetting::turn::total_turn;
 use gaitlab_boat::BoatParams;
 use gaitlab_core::action::{Command, N_LEGS};
 use gaitlab_core::body::{Body, Observation, Pose};
+use gaitlab_core::progress::Progress;
 use gaitlab_core::task::TaskParams;
 use gaitlab_lcs::episode::run_episode_until;
 use gaitlab_physics::{CommandOutcome, PhysicsError, PhysicsModel};
@@ -48,15 +49,15 @@ impl Body for Recorder<'_> {
 
 /// Vet a rule set: `settings.trials` trials (in parallel) on the physics `target`.
 /// `rules_bytes` are the exact bytes of the rule set file (hashed), `rules_source` its
-/// path. `on_command` is called after every command (progress bars), and for every
-/// command a trial that ended early did not run: exactly trials × max_steps times.
+/// path. `progress` ticks after every command, and for every command a trial that ended
+/// early did not run: exactly trials × max_steps times.
 pub fn vet(
     rules: &RuleSetFile,
     rules_bytes: &[u8],
     rules_source: &str,
     target: &PhysicsSpec,
     settings: &VetSettings,
-    on_command: &(dyn Fn() + Sync),
+    progress: &dyn Progress,
 ) -> Result<Vetting, VetError> {
     vet_with_boat(
         rules,
@@ -65,7 +66,7 @@ pub fn vet(
         target,
         settings,
         (&rules.params.boat, "rule set"),
-        on_command,
+        progress,
     )
 }
 
@@ -78,7 +79,7 @@ pub fn vet_with_boat(
     target: &PhysicsSpec,
     settings: &VetSettings,
     boat: (&BoatParams, &str),
-    on_command: &(dyn Fn() + Sync),
+    progress: &dyn Progress,
 ) -> Result<Vetting, VetError> {
     settings.validate().map_err(VetError::Settings)?;
     // Build once up front, so that a bad URDF or override fails before any thread starts.
@@ -90,7 +91,7 @@ pub fn vet_with_boat(
     let trials: Vec<usize> = (1..=settings.trials).collect();
     let runs: Vec<_> = trials
         .par_iter()
-        .map(|&trial| run_trial(rules, target, settings, seed, trial, &task, on_command))
+        .map(|&trial| run_trial(rules, target, settings, seed, trial, &task, progress))
         .collect();
     let mut reports = Vec::new();
     let mut steps = Vec::new();
@@ -175,7 +176,7 @@ fn run_trial(
     seed: u64,
     trial: usize,
     task: &TaskParams,
-    on_command: &(dyn Fn() + Sync),
+    progress: &dyn Progress,
 ) -> Result<(TrialReport, Vec<VetStep>, Option<TrialFrames>), VetError> {
     let mut system = rules.system().map_err(VetError::RuleSet)?;
     // The rule set is vetted under the controller it learned under.
@@ -203,7 +204,7 @@ fn run_trial(
         &mut rng,
         &mut |s| {
             records.push(s.clone());
-            on_command();
+            progress.tick();
         },
         &|r| stop_at_fall && r.falls > 0,
     )?;
@@ -211,7 +212,7 @@ fn run_trial(
     // commands it did not run, so that a progress bar of trials × max_steps commands
     // fills: the budget counts each trial's max_steps, run or not.
     for _ in rec.steps..task.max_steps {
-        on_command();
+        progress.tick();
     }
     let log = std::mem::take(&mut body.log);
     let steps: Vec<VetStep> = records

@@ -2,6 +2,7 @@
 //! save it, and its vetting on the nominal physics model.
 
 use gaitlab_core::oct1b::EMBEDDED_URDF_LABEL;
+use gaitlab_core::progress::Silent;
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::task::TaskParams;
 use gaitlab_lab::learning::{learn, summarize, LearningParams};
@@ -19,7 +20,7 @@ pub fn learned(seed: u64, episodes: usize, max_steps: usize) -> RuleSetText {
         },
         ..LearningParams::default()
     };
-    let run = learn(&RobotSpec::oct1b(), &params, seed, episodes, &mut |_| {});
+    let run = learn(&RobotSpec::oct1b(), &params, seed, episodes, &Silent);
     let summary = summarize(seed, &run.history, run.system.len());
     let file = RuleSetFile::new(
         &run.system,
@@ -48,6 +49,6 @@ pub fn vet_with(
         "rules.json",
         &target,
         settings,
-        &|| {},
+        &Silent,
     )
 }
