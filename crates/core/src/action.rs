@@ -96,7 +96,7 @@ impl LegAction {
     }
 
     /// From a code 1–4.
-    pub fn from_code(code: u8) -> Option<Self> {
+    pub(crate) fn from_code(code: u8) -> Option<Self> {
         match code {
             1 => Some(LegAction::ForwardDown),
             2 => Some(LegAction::BackDown),
@@ -112,7 +112,7 @@ impl LegAction {
     }
 
     /// Commanded (β, α) in degrees for this action on a front or rear leg (Table 1).
-    pub fn angles_deg(self, front: bool) -> (f64, f64) {
+    pub(crate) fn angles_deg(self, front: bool) -> (f64, f64) {
         match (self, front) {
             (LegAction::ForwardDown, true) => (39.0, -10.0),
             (LegAction::BackDown, true) => (-7.0, -10.0),
@@ -178,7 +178,7 @@ impl Command {
     }
 
     /// Bit i set when leg i is down (codes 1 or 2): the lift pattern, one of 256.
-    pub fn contact_mask(&self) -> u8 {
+    pub(crate) fn contact_mask(&self) -> u8 {
         self.0
             .iter()
             .enumerate()

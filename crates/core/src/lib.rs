@@ -2,12 +2,19 @@
 //! [`body::Body`] trait every model implements, the low-level controller's execution
 //! modes, the robot spec read from URDF, static
 //! stability, the task (arena, light, rewards) and episode histories.
+//!
+//! Public surface: the domain modules below, each a namespace other crates address
+//! (`action::Command`, `urdf::robot_from_str`, `limits::MAX_EPISODES`, ...), and at the
+//! root the types every crate names plus [`Interruptible`]; anything else is crate-private
+//! (`unreachable_pub` keeps it so).
+
+#![warn(unreachable_pub)]
 
 pub mod action;
 pub mod body;
 pub mod execution;
 pub mod history;
-pub mod interruptible;
+mod interruptible;
 pub mod limits;
 pub mod oct1b;
 pub mod robot;

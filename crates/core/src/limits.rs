@@ -14,7 +14,7 @@ pub const MAX_FILE_BYTES: u64 = 64 * 1024 * 1024;
 pub const MAX_EPISODES: usize = 100_000;
 
 /// Commands per episode or trial (task.max_steps, N_max). The paper's is 500.
-pub const MAX_STEPS: usize = 100_000;
+pub(crate) const MAX_STEPS: usize = 100_000;
 
 /// Steps one run keeps in memory (episodes × max_steps, or trials × max_steps): each
 /// step record and its CSV row take about 200 bytes, so 10^7 steps stay under 2 GB.

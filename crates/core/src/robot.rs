@@ -35,7 +35,7 @@ pub struct RevoluteJoint {
 
 impl RevoluteJoint {
     /// Transform from the child link frame to the parent link frame at angle `q` (rad).
-    pub fn transform(&self, q: f64) -> Isometry3<f64> {
+    pub(crate) fn transform(&self, q: f64) -> Isometry3<f64> {
         self.origin * UnitQuaternion::from_axis_angle(&self.axis, q)
     }
 }
@@ -118,7 +118,7 @@ impl RobotSpec {
 
     /// Feet and centre of mass for joint angles `q` (radians, sensor order), expressed in
     /// the body frame shifted down so that z = 0 is the lowest foot.
-    pub fn stance_at(&self, q: &[f64; 2 * N_LEGS]) -> Stance {
+    pub(crate) fn stance_at(&self, q: &[f64; 2 * N_LEGS]) -> Stance {
         let mut feet = [Point3::origin(); N_LEGS];
         let mut moment = self.body.com.coords * self.body.mass;
         for (i, leg) in self.legs.iter().enumerate() {

@@ -138,10 +138,6 @@ impl MarginTable {
         }
     }
 
-    pub fn robot(&self) -> &RobotSpec {
-        &self.robot
-    }
-
     /// The margin of `command`, computed on first use.
     pub fn margin(&mut self, command: &Command) -> Option<f64> {
         let slot = &mut self.margins[command.index()];

@@ -84,7 +84,7 @@ impl TaskParams {
     /// Light intensity at a pose: inverse-square with a 1 m reference, so it is finite at
     /// the source. Only the sign of its change is used, so the law does not matter as
     /// long as it falls with distance; heading does not enter it (§5).
-    pub fn intensity(&self, pose: &Pose) -> f64 {
+    pub(crate) fn intensity(&self, pose: &Pose) -> f64 {
         let d = self.distance_to_light(pose);
         1.0 / (1.0 + d * d)
     }

@@ -26,9 +26,9 @@ use rand_chacha::ChaCha8Rng;
 
 use gaitlab_boat::{BoatModel, BoatParams};
 use gaitlab_core::body::{Body, Observation, Pose};
-use gaitlab_core::interruptible::Interruptible;
 use gaitlab_core::task::TaskParams;
 use gaitlab_core::urdf::{self, UrdfError};
+use gaitlab_core::Interruptible;
 use gaitlab_lab::files::{self, FileError, PlotWriteError};
 use gaitlab_lab::inputs::{self, InputError};
 use gaitlab_lab::outputs::OutputError;

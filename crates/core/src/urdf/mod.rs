@@ -52,4 +52,3 @@ mod tree;
 pub use error::UrdfError;
 pub use frames::isometry;
 pub use read::{robot_from_file, robot_from_str, robot_spec};
-pub use tree::BODY_LINK;

@@ -10,7 +10,7 @@ use super::error::UrdfError;
 use crate::action::Leg;
 
 /// Name of the root link, the body of OCT1-b.
-pub const BODY_LINK: &str = "body";
+pub(crate) const BODY_LINK: &str = "body";
 
 fn joint_type_name(t: &JointType) -> &'static str {
     match t {
