@@ -95,7 +95,12 @@ fn weights(log_w: &mut [f64], max: f64, blocks: &mut Vec<f64>) {
 /// Draw an index with probability proportional to e^{log_w[j]}, given the largest
 /// log-weight `max` and a uniform number `u01` in [0, 1). `log_w` is overwritten with the
 /// relative weights; `blocks` is scratch. Returns `None` only for an empty slice.
-pub fn sample(log_w: &mut [f64], max: f64, u01: f64, blocks: &mut Vec<f64>) -> Option<usize> {
+pub(crate) fn sample(
+    log_w: &mut [f64],
+    max: f64,
+    u01: f64,
+    blocks: &mut Vec<f64>,
+) -> Option<usize> {
     if log_w.is_empty() {
         return None;
     }
@@ -126,7 +131,7 @@ pub fn sample(log_w: &mut [f64], max: f64, u01: f64, blocks: &mut Vec<f64>) -> O
 
 /// Probabilities from log-weights (for reports and tests), computed with the same
 /// exponential as [`sample`].
-pub fn probabilities(log_w: &[f64]) -> Vec<f64> {
+pub(crate) fn probabilities(log_w: &[f64]) -> Vec<f64> {
     let max = log_w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let mut w = log_w.to_vec();
     let mut blocks = Vec::new();

@@ -32,9 +32,7 @@ mod system;
 
 pub use credit::Credit;
 pub use matching::{matching_rate, sigma2};
-pub use params::{
-    ClassifierParams, Generalization, IndefiniteUtility, PunishScope, MAX_CHAIN_DEPTH, MAX_UTILITY,
-};
+pub use params::{ClassifierParams, Generalization, IndefiniteUtility, PunishScope};
 pub use reproduction::{generalized_weights, reproduction_threshold, Child};
 pub use rule::{specificity, Rule, SensorRanges, SensorVec, N_S};
 pub use selection::Decision;

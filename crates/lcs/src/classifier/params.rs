@@ -39,10 +39,10 @@ pub enum Generalization {
 /// Largest utility a rule may have (u0, and every rule of a rule set file): the paper's
 /// u0 is 10 and a reward 5, so a utility near 1e9 would take some 10^8 rewards; larger
 /// values can only come from an edited file (docs/limits.md).
-pub const MAX_UTILITY: f64 = 1e9;
+pub(crate) const MAX_UTILITY: f64 = 1e9;
 
 /// Deepest winner chain (chain_depth, N of eq 6); the default is 8.
-pub const MAX_CHAIN_DEPTH: usize = 1_000;
+pub(crate) const MAX_CHAIN_DEPTH: usize = 1_000;
 
 /// Parameters of the classifier system, named after the paper's symbols. Defaults are
 /// the paper's §5 values.
