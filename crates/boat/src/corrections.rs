@@ -42,7 +42,7 @@ pub struct Correction {
 
 impl Correction {
     /// Whether the boat makes this move a fall: most of its measurements fell.
-    pub fn falls(&self) -> bool {
+    pub(crate) fn falls(&self) -> bool {
         2 * self.falls > self.moves
     }
 }
@@ -59,7 +59,7 @@ pub struct Measurement {
 }
 
 /// The mirror image of a command: left and right legs swapped.
-pub fn mirror(c: &Command) -> Command {
+pub(crate) fn mirror(c: &Command) -> Command {
     let mut m = *c;
     let half = N_LEGS / 2;
     for i in 0..half {

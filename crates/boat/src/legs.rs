@@ -63,7 +63,7 @@ impl Default for LegsGains {
 
 impl LegsGains {
     /// The default gains are not written to outputs (a linear boat has none).
-    pub fn is_default(&self) -> bool {
+    pub(crate) fn is_default(&self) -> bool {
         *self == LegsGains::default()
     }
 
@@ -152,7 +152,7 @@ fn slip(f: &Foot, u: &[f64; 3]) -> [f64; 2] {
 /// carry less load than the feet that stand still slips and barely moves the body, and
 /// one whose feet carry more takes the body with it: eq 18's dead zone, foot by foot
 /// and with each foot's lever arm.
-pub fn phase_motion(robot: &RobotSpec, a: &Command, b: &Command) -> Kinematic {
+pub(crate) fn phase_motion(robot: &RobotSpec, a: &Command, b: &Command) -> Kinematic {
     let (sa, sb) = (robot.stance(a), robot.stance(b));
     let c = sa.com;
     let on = |i: usize| a.0[i].is_down() && b.0[i].is_down();

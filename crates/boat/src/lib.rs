@@ -7,19 +7,25 @@
 //! corrections), `legs` (the legs boat: every foot on the ground), `model` (eqs 16-25 and
 //! the `Body`). Dependencies run one way (.ci/check-circles): model -> params ->
 //! {noise, table, legs} -> {counts, corrections}, model also using the lower ones directly.
+//!
+//! Public surface: [`BoatModel`], its parameters and the equations' functions at the
+//! root; `corrections`, `legs` and `table` stay namespaces (the calibration and grounding
+//! in gaitlab-lab address them); the other modules are private.
+
+#![warn(unreachable_pub)]
 
 pub mod corrections;
-pub mod counts;
+mod counts;
 pub mod legs;
-pub mod model;
-pub mod noise;
-pub mod params;
+mod model;
+mod noise;
+mod params;
 pub mod table;
 
 pub use counts::SideCounts;
 pub use model::{
-    advance, motion, motion_of_counts, move_motion, phase_supports, predict, side_force,
-    stroke_counts, transition_supports, BoatModel, BoatMotion, BoatStep,
+    corrected_predict, motion, phase_supports, predict, side_force, stroke_counts, BoatModel,
+    BoatMotion, BoatStep,
 };
 pub use noise::BoatNoise;
 pub use params::{BoatParams, Support, TurnConvention};

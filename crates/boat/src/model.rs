@@ -82,7 +82,8 @@ pub fn stroke_counts(execution: Execution, from: &Command, to: &Command) -> [Sid
 }
 
 /// Eqs (19)–(22) for the move `from → to` under `execution` ([`stroke_counts`]).
-pub fn move_motion(
+#[cfg(test)]
+pub(crate) fn move_motion(
     execution: Execution,
     from: &Command,
     to: &Command,
@@ -161,7 +162,7 @@ pub fn corrected_predict(
 }
 
 /// Eqs (19)–(22) from the (left, right) transition counts.
-pub fn motion_of_counts(counts: [SideCounts; 2], params: &BoatParams) -> BoatMotion {
+pub(crate) fn motion_of_counts(counts: [SideCounts; 2], params: &BoatParams) -> BoatMotion {
     let fl = side_force(counts[0], params.p, params.q);
     let fr = side_force(counts[1], params.p, params.q);
     let f = fl + fr; // eq 19
@@ -178,7 +179,7 @@ pub fn motion_of_counts(counts: [SideCounts; 2], params: &BoatParams) -> BoatMot
 }
 
 /// Eqs (23)–(25): the pose at t+1. The heading used is θ(t), as printed.
-pub fn advance(pose: Pose, m: &BoatMotion) -> Pose {
+pub(crate) fn advance(pose: Pose, m: &BoatMotion) -> Pose {
     let dv = m.dv_cm / 100.0;
     Pose {
         x: pose.x + dv * pose.theta.cos(),
@@ -259,19 +260,16 @@ impl BoatModel {
         self
     }
 
-    /// The controller whose moves this boat models.
-    pub fn controller(&self) -> &Controller {
-        &self.controller
-    }
-
     /// The parameters as given.
-    pub fn params(&self) -> &BoatParams {
+    #[cfg(test)]
+    pub(crate) fn params(&self) -> &BoatParams {
         &self.given
     }
 
     /// This episode's parameters: the given ones, randomized at the last reset if the
     /// noise settings say so.
-    pub fn episode_params(&self) -> &BoatParams {
+    #[cfg(test)]
+    pub(crate) fn episode_params(&self) -> &BoatParams {
         &self.episode
     }
 
@@ -294,18 +292,14 @@ impl BoatModel {
     }
 
     /// The current configuration.
-    pub fn command(&self) -> Command {
+    #[cfg(test)]
+    pub(crate) fn command(&self) -> Command {
         self.command
     }
 
     /// The current pose.
     pub fn pose(&self) -> Pose {
         self.pose
-    }
-
-    /// Stability margin of a configuration (cached).
-    pub fn margin(&mut self, command: &Command) -> Option<f64> {
-        self.margins.margin(command)
     }
 
     /// Put the body at `pose` in `command` without checking stability.
@@ -406,7 +400,7 @@ impl BoatModel {
 /// The configurations at the start and at the end of the move `from → to` with every leg
 /// that is not down in both lifted in place (code 1 → 4, 2 → 3: same β, leg up), so that
 /// their margins are those of the support that carries the body during the move.
-pub fn transition_supports(from: &Command, to: &Command) -> (Command, Command) {
+pub(crate) fn transition_supports(from: &Command, to: &Command) -> (Command, Command) {
     let lift = |c: &Command| {
         let mut out = *c;
         for (i, a) in out.0.iter_mut().enumerate() {
@@ -424,7 +418,7 @@ pub fn transition_supports(from: &Command, to: &Command) -> (Command, Command) {
 }
 
 /// The supports of every phase of the move `from → to` under `execution`, at each
-/// phase's start and end ([`transition_supports`] of each phase, in order): what a phased
+/// phase's start and end (`transition_supports` of each phase, in order): what a phased
 /// move must hold. The stability test, the calibration's design and the measured
 /// table's moves all check these.
 pub fn phase_supports(execution: Execution, from: &Command, to: &Command) -> Vec<Command> {

@@ -50,7 +50,7 @@ pub struct BoatNoise {
 
 /// One episode's draw of the randomized parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct EpisodeDraw {
+pub(crate) struct EpisodeDraw {
     pub p_factor: f64,
     pub q_factor: f64,
     pub c_v_factor: f64,
@@ -60,7 +60,7 @@ pub struct EpisodeDraw {
 
 /// One step's draw of the motion noise: (Δv cm, lateral cm, Δθ degrees).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct StepNoise {
+pub(crate) struct StepNoise {
     pub dv_cm: f64,
     pub lateral_cm: f64,
     pub dtheta_deg: f64,
@@ -73,7 +73,7 @@ impl BoatNoise {
     }
 
     /// Some per-step noise is on.
-    pub fn has_step_noise(&self) -> bool {
+    pub(crate) fn has_step_noise(&self) -> bool {
         self.dv_sd_cm != 0.0
             || self.dtheta_sd_deg != 0.0
             || self.lateral_sd_cm != 0.0
@@ -81,7 +81,7 @@ impl BoatNoise {
     }
 
     /// Some per-episode randomization is on.
-    pub fn has_randomization(&self) -> bool {
+    pub(crate) fn has_randomization(&self) -> bool {
         self.p_spread != 0.0
             || self.q_spread != 0.0
             || self.c_v_spread != 0.0
@@ -90,7 +90,7 @@ impl BoatNoise {
     }
 
     /// Check ranges; the message names the field.
-    pub fn validate(&self) -> Result<(), String> {
+    pub(crate) fn validate(&self) -> Result<(), String> {
         for (name, v) in [
             ("dv_sd_cm", self.dv_sd_cm),
             ("dtheta_sd_deg", self.dtheta_sd_deg),
@@ -126,7 +126,7 @@ impl BoatNoise {
     }
 
     /// Draw one episode's parameters. Draws nothing when randomization is off.
-    pub fn draw_episode(&self, rng: &mut ChaCha8Rng) -> EpisodeDraw {
+    pub(crate) fn draw_episode(&self, rng: &mut ChaCha8Rng) -> EpisodeDraw {
         let mut factor = |s: f64| {
             if s == 0.0 {
                 1.0
@@ -155,14 +155,14 @@ impl BoatNoise {
     }
 
     /// Draw one step's motion noise. Draws nothing when per-step noise is off.
-    pub fn draw_step(&self, rng: &mut ChaCha8Rng) -> StepNoise {
+    pub(crate) fn draw_step(&self, rng: &mut ChaCha8Rng) -> StepNoise {
         draw(rng, self.dv_sd_cm, self.lateral_sd_cm, self.dtheta_sd_deg)
     }
 }
 
 /// Gaussian noise with these standard deviations (cm, cm, degrees; each finite, ≥ 0);
 /// a zero draws nothing from the stream.
-pub fn draw(
+pub(crate) fn draw(
     rng: &mut ChaCha8Rng,
     dv_sd_cm: f64,
     lateral_sd_cm: f64,

@@ -57,7 +57,7 @@ pub struct MotionEntry {
 }
 
 impl MotionEntry {
-    pub fn key(&self) -> MoveKey {
+    pub(crate) fn key(&self) -> MoveKey {
         (
             (self.left_drive, self.left_fixed),
             (self.right_drive, self.right_fixed),
@@ -177,7 +177,7 @@ impl MotionIndex {
 }
 
 /// Check a table; the message names the entry.
-pub fn validate(entries: &[MotionEntry]) -> Result<(), String> {
+pub(crate) fn validate(entries: &[MotionEntry]) -> Result<(), String> {
     let mut seen = HashMap::new();
     for (i, e) in entries.iter().enumerate() {
         let at = format!("boat.table[{i}]");

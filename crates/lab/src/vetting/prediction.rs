@@ -4,9 +4,9 @@
 
 use crate::vetting::report::{BoatPrediction, VetStep};
 use gaitlab_boat::corrections::CorrectionIndex;
-use gaitlab_boat::model::{corrected_predict, stroke_counts};
 use gaitlab_boat::table::{move_key, MotionIndex};
 use gaitlab_boat::BoatParams;
+use gaitlab_boat::{corrected_predict, stroke_counts};
 use gaitlab_core::body::Pose;
 use gaitlab_core::execution::Execution;
 use gaitlab_core::robot::RobotSpec;
