@@ -9,14 +9,20 @@
 //! simulation and its `Body` implementation), `trace` (frames within moves and the
 //! links' geometry, for the 3D replay), `error`. No rapier type leaves the crate; the dependencies run one
 //! way: model -> world, urdf_prep, overrides -> params, error.
+//!
+//! Public surface: [`PhysicsModel`], its settings, recipe, error and trace types at the
+//! root; `overrides` (the `--set` names and rules) and `mjcf` (the MJCF export) stay
+//! namespaces; the other modules are private.
 
-pub mod error;
+#![warn(unreachable_pub)]
+
+mod error;
 pub mod mjcf;
-pub mod model;
+mod model;
 pub mod overrides;
-pub mod params;
-pub mod spec;
-pub mod trace;
+mod params;
+mod spec;
+mod trace;
 mod urdf_prep;
 mod world;
 

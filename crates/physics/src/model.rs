@@ -252,7 +252,7 @@ impl PhysicsModel {
     }
 
     /// Execute commands as `controller` does from now on (default: simultaneous).
-    pub fn set_controller(&mut self, controller: Controller) {
+    pub(crate) fn set_controller(&mut self, controller: Controller) {
         self.controller = controller;
         // Recorded falls were simulated under the old controller.
         self.falls.clear();
@@ -262,11 +262,6 @@ impl PhysicsModel {
     pub fn with_controller(mut self, controller: Controller) -> Self {
         self.set_controller(controller);
         self
-    }
-
-    /// The controller in use.
-    pub fn controller(&self) -> &Controller {
-        &self.controller
     }
 
     /// Roll, pitch (rad, Z-Y-X Euler angles of the body) and height (m, body origin above
@@ -357,11 +352,6 @@ impl PhysicsModel {
         }
     }
 
-    /// Measured joint angles, rad, sensor order.
-    pub fn joint_angles(&self) -> [f64; N_JOINTS] {
-        self.measured().map(f64::from)
-    }
-
     /// Whole-robot centre of mass (mass-weighted over all links) in the world frame, m.
     pub fn centre_of_mass(&self) -> [f64; 3] {
         let c = self.com();
@@ -377,7 +367,7 @@ impl PhysicsModel {
     }
 
     /// Which feet touch the ground (real contacts only), in leg order.
-    pub fn foot_contacts(&self) -> [bool; N_LEGS] {
+    pub(crate) fn foot_contacts(&self) -> [bool; N_LEGS] {
         self.world.feet.map(|c| self.touches_ground(c))
     }
 

@@ -156,7 +156,7 @@ impl Overrides {
 
     /// The physics parameters with the physics-level overrides (friction, motor gains)
     /// applied.
-    pub fn apply_to_physics(
+    pub(crate) fn apply_to_physics(
         &self,
         mut p: crate::params::PhysicsParams,
     ) -> crate::params::PhysicsParams {
@@ -174,7 +174,7 @@ impl Overrides {
 
     /// Apply the URDF-level overrides (body mass, leg scale, joint limits) in place.
     /// The robot must already be a valid OCT1-b description (see `urdf.rs`).
-    pub fn apply_to_urdf(&self, robot: &mut urdf_rs::Robot) -> Result<(), OverrideError> {
+    pub(crate) fn apply_to_urdf(&self, robot: &mut urdf_rs::Robot) -> Result<(), OverrideError> {
         if let Some(m) = self.body_mass {
             let body = robot.links.iter_mut().find(|l| l.name == "body").ok_or(
                 OverrideError::MissingLink {
