@@ -39,9 +39,6 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use dynamixel_p2::x_series;
 use gaitlab_core::robot::{RevoluteJoint, RobotSpec};
 
-/// Ticks per servo revolution.
-pub const TICKS_PER_REV: u32 = x_series::MAX_POSITION_TICKS + 1;
-
 /// The shipped hardware map of OCT1-b, `models/oct1b.hardware.toml`.
 pub const OCT1B_HARDWARE: &str = include_str!("../models/oct1b.hardware.toml");
 /// The label of the shipped map in outputs and errors.
@@ -56,7 +53,7 @@ pub(crate) const CENTRE_TICK: u32 = x_series::CENTRE_TICKS;
 /// 255 (0xFF) a header byte.
 pub(crate) const MAX_SERVO_ID: u8 = 252;
 /// The Protocol 2.0 broadcast ID.
-pub const BROADCAST_ID: u8 = dynamixel_p2::BROADCAST_ID;
+pub(crate) const BROADCAST_ID: u8 = dynamixel_p2::BROADCAST_ID;
 /// Baud rates an X-series servo can be set to (control table item Baud Rate, address 8).
 pub(crate) const SUPPORTED_BAUD_RATES: [u32; 8] = [
     9_600, 57_600, 115_200, 1_000_000, 2_000_000, 3_000_000, 4_000_000, 4_500_000,
@@ -155,7 +152,7 @@ pub enum Direction {
 
 impl Direction {
     /// +1 for [`Direction::Normal`], −1 for [`Direction::Reversed`].
-    pub fn sign(self) -> f64 {
+    pub(crate) fn sign(self) -> f64 {
         match self {
             Direction::Normal => 1.0,
             Direction::Reversed => -1.0,
@@ -366,7 +363,7 @@ impl HardwareMap {
 
     /// Check the settings and every joint against `robot` (see the field docs for the
     /// ranges); `path` names the map in errors.
-    pub fn validate(&self, path: &Path, robot: &RobotSpec) -> Result<(), HardwareError> {
+    pub(crate) fn validate(&self, path: &Path, robot: &RobotSpec) -> Result<(), HardwareError> {
         self.validate_settings(path)?;
         self.validate_joints(path, robot)
     }
@@ -500,7 +497,7 @@ impl JointMap {
     /// The whole servo positions within `min_deg..=max_deg` (ascending ticks; with
     /// [`Direction::Reversed`] the low end is `max_deg`). Empty only for a map that failed
     /// validation. The backend may write these to the servo's Min/Max Position Limit.
-    pub fn tick_range(&self) -> RangeInclusive<u32> {
+    pub(crate) fn tick_range(&self) -> RangeInclusive<u32> {
         let (a, b) = self.exact_tick_bounds();
         // Inward rounding, so that no commanded tick lies beyond a limit; the slack keeps
         // a limit that falls on a tick (45° = 512 ticks) from losing it to rounding noise.
@@ -526,7 +523,7 @@ impl JointMap {
 
     /// The servo position for a joint angle in degrees: refused outside `min_deg..=max_deg`
     /// (with [`LIMIT_SLACK_DEG`] of slack); rounded to the nearest tick, kept inside
-    /// [`JointMap::tick_range`] so that rounding never crosses a limit.
+    /// `JointMap::tick_range` so that rounding never crosses a limit.
     pub fn to_ticks(&self, deg: f64) -> Result<u32, TargetError> {
         if !deg.is_finite() {
             return Err(TargetError::NotFinite {

@@ -191,18 +191,13 @@ impl<L: Link> SerialRobot<L> {
         self.torque
     }
 
-    /// The link (tests inspect the servos behind a loopback).
-    pub fn link(&self) -> &L {
-        &self.link
-    }
-
     /// The link, mutably (tests inject faults into a loopback).
     pub fn link_mut(&mut self) -> &mut L {
         &mut self.link
     }
 
     /// Switch torque on or off on all 16 servos (one Sync Write).
-    pub fn set_torque(&mut self, on: bool) -> Result<(), SerialError> {
+    pub(crate) fn set_torque(&mut self, on: bool) -> Result<(), SerialError> {
         let data = self.joints.iter().map(|j| (j.id, vec![on as u8])).collect();
         if on {
             self.off_confirmed = false;

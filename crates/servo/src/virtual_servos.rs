@@ -11,8 +11,8 @@
 //!
 //! [`VirtualServos::handle`] moves the body before it answers the read (in-memory links,
 //! deterministic). The virtual robot on a pty instead splits the servos
-//! ([`VirtualServos::split`]) into their control tables ([`Bus`]) and the body
-//! ([`Mover`]), so that the body simulates on its own thread while the tables answer
+//! (`VirtualServos::split`) into their control tables (`Bus`) and the body
+//! (`Mover`), so that the body simulates on its own thread while the tables answer
 //! reads from the last state, as real servos report where they are while they move
 //! (docs/hardware.md, "The virtual robot's timing").
 
@@ -92,7 +92,7 @@ pub struct VirtualServos<B: Body> {
 
 /// The control tables of the servos, without the body: answers every packet from the
 /// present state it holds, and says when goals changed so that the body must move.
-pub struct Bus {
+pub(crate) struct Bus {
     /// Sensor order (the hardware map's joints in `RobotSpec::joint_names` order).
     servos: Vec<Servo>,
     /// Goal positions changed since the body last moved.
@@ -105,14 +105,14 @@ pub struct Bus {
 }
 
 /// The body behind the servos with the random stream its moves draw from.
-pub struct Mover<B: Body> {
+pub(crate) struct Mover<B: Body> {
     body: B,
     rng: ChaCha8Rng,
 }
 
 impl<B: Body> Mover<B> {
     /// Execute one command of the body: the joint angles it ends in.
-    pub fn execute(&mut self, command: &Command) -> Result<[f64; N_JOINTS], B::Error> {
+    pub(crate) fn execute(&mut self, command: &Command) -> Result<[f64; N_JOINTS], B::Error> {
         Ok(self.body.execute(command, &mut self.rng)?.joints_deg)
     }
 }
@@ -179,7 +179,7 @@ impl<B: Body> VirtualServos<B> {
 
     /// The control tables and the body apart, for a body that moves on another thread
     /// while the tables answer.
-    pub fn split(&mut self) -> (&mut Bus, &mut Mover<B>) {
+    pub(crate) fn split(&mut self) -> (&mut Bus, &mut Mover<B>) {
         (&mut self.bus, &mut self.mover)
     }
 
@@ -234,25 +234,20 @@ impl<B: Body> VirtualServos<B> {
 impl Bus {
     /// Report a Present Current above its joint's limit on the servo of sensor index
     /// `joint`.
-    pub fn inject_over_current(&mut self, joint: Option<usize>) {
+    pub(crate) fn inject_over_current(&mut self, joint: Option<usize>) {
         self.over_current = joint;
         let present = self.present_angles();
         self.set_present(&present);
     }
 
     /// Whether any servo has torque on.
-    pub fn any_torque_on(&self) -> bool {
+    pub(crate) fn any_torque_on(&self) -> bool {
         self.servos.iter().any(Servo::torque_on)
-    }
-
-    /// The commands the body has executed, in order.
-    pub fn executed(&self) -> &[Command] {
-        &self.executed
     }
 
     /// Whether `p` reads a present value (position, velocity, current): what a move of
     /// the body changes.
-    pub fn reads_present(p: &InstructionPacket) -> bool {
+    pub(crate) fn reads_present(p: &InstructionPacket) -> bool {
         let present = x_series::PRESENT_CURRENT;
         let end = x_series::PRESENT_POSITION + x_series::PRESENT_POSITION_LEN;
         match &p.instruction {
@@ -270,7 +265,7 @@ impl Bus {
     /// handed to it and not yet [`Bus::moved`]); new goals that map to it are no new move.
     /// A servo without torque does not move; the body executes what the torque-on servos
     /// aim for, the others hold where they are.
-    pub fn move_needed(
+    pub(crate) fn move_needed(
         &mut self,
         p: &InstructionPacket,
         headed: Option<Command>,
@@ -295,7 +290,7 @@ impl Bus {
 
     /// The body executed `command` and ended at `angles_deg` (sensor order): the present
     /// values now say so.
-    pub fn moved(&mut self, command: Command, angles_deg: &[f64; N_JOINTS]) {
+    pub(crate) fn moved(&mut self, command: Command, angles_deg: &[f64; N_JOINTS]) {
         self.executed.push(command);
         self.set_present(angles_deg);
     }
@@ -303,7 +298,7 @@ impl Bus {
     /// Answer one instruction packet from the tables as they are: the status packets to
     /// send, in order (none for a Sync Write or a packet addressed to no servo of the
     /// bus).
-    pub fn answer(&mut self, p: &InstructionPacket) -> Vec<StatusPacket> {
+    pub(crate) fn answer(&mut self, p: &InstructionPacket) -> Vec<StatusPacket> {
         let mut out = Vec::new();
         match &p.instruction {
             Instruction::Ping => {
