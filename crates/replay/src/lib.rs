@@ -5,11 +5,15 @@
 //! with their MIT licence) and the traces themselves as `<script type=
 //! "application/json">` elements, so it opens from a file with no network. This crate
 //! writes nothing: the lab writes the page through its one file writer.
+//!
+//! Public surface: [`page`] and its [`ReplayError`].
+
+#![warn(unreachable_pub)]
 
 use serde_json::Value;
 
 /// The schema tag every trace must carry.
-pub const TRACE_SCHEMA: &str = "gaitlab.trace/1";
+pub(crate) const TRACE_SCHEMA: &str = "gaitlab.trace/1";
 
 const THREE: &str = include_str!("../vendor/three/three.min.js");
 const ORBIT: &str = include_str!("../vendor/three/OrbitControls.js");
