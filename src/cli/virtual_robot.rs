@@ -61,7 +61,7 @@ pub struct VirtualRobotArgs {
 
 pub fn run(a: VirtualRobotArgs) -> Result<()> {
     let robot = RobotSpec::oct1b();
-    let (map, _) = gaitlab_deploy::hardware::load_hardware(a.hardware.hardware.as_deref(), &robot)?;
+    let (map, _) = gaitlab_deploy::load_hardware(a.hardware.hardware.as_deref(), &robot)?;
     let mut faults = Faults {
         drop: a.drop,
         corrupt: a.corrupt,

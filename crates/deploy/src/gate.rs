@@ -55,7 +55,7 @@ pub enum Refusal {
 
 /// The rule set deployed, as the gate checks it.
 #[derive(Clone, Copy, Debug)]
-pub struct RuleSet<'a> {
+pub(crate) struct RuleSet<'a> {
     /// Names it in refusals and in the re-run's report.
     pub label: &'a str,
     pub file: &'a RuleSetFile,
@@ -66,7 +66,7 @@ pub struct RuleSet<'a> {
 /// The robot description deployed on. Named fields because two positional `&str`s
 /// (text and label) compile in either order.
 #[derive(Clone, Copy, Debug)]
-pub struct Urdf<'a> {
+pub(crate) struct Urdf<'a> {
     /// Its text: what the report's `urdf.sha256` is of, and what the re-run simulates.
     pub xml: &'a str,
     /// Names it in refusals and in the re-run's report.
@@ -75,7 +75,7 @@ pub struct Urdf<'a> {
 
 /// What the gate is asked: may `rules` run on `urdf` on the word of `report`?
 #[derive(Clone, Copy, Debug)]
-pub struct Deployment<'a> {
+pub(crate) struct Deployment<'a> {
     pub rules: RuleSet<'a>,
     pub urdf: Urdf<'a>,
     /// Names the report in refusals.
@@ -92,7 +92,7 @@ fn describe(c: &Controller) -> String {
 /// controller) on the URDF, as far as its fields go: its parameters hash, the
 /// controller, the rule set's and the URDF's hashes, its verdict. Cheap; the re-run
 /// ([`reverify`]) comes after.
-pub fn check(d: &Deployment) -> Result<(), Refusal> {
+pub(crate) fn check(d: &Deployment) -> Result<(), Refusal> {
     let (report_path, report) = (d.report_label, d.report);
     let rules_path = d.rules.label;
     let rules_controller = &d.rules.file.params.controller;
@@ -143,7 +143,7 @@ pub fn check(d: &Deployment) -> Result<(), Refusal> {
 /// is checked by [`check`]; `trials`, `seed` and `stop_at_fall` may be anything (they
 /// change how much evidence, not what it is about; a trial stopped at its fall fails
 /// all the same).
-pub fn check_as_deployed(report_path: &str, report: &VetReport) -> Result<(), Refusal> {
+pub(crate) fn check_as_deployed(report_path: &str, report: &VetReport) -> Result<(), Refusal> {
     let p = &report.parameters;
     // Parameters that do not match their hash say nothing reliable about how the
     // report was made.
@@ -197,7 +197,7 @@ pub fn check_as_deployed(report_path: &str, report: &VetReport) -> Result<(), Re
 /// the report names its files by (`rules.source`, `urdf.source`: where `vet` ran from,
 /// the hashes are checked by [`check`]), `gaitlab_version`, and `boat_prediction`
 /// (not part of the verdict, and made with a boat file deploy is not given).
-pub fn reverify(d: &Deployment, progress: &dyn Progress) -> Result<(), Refusal> {
+pub(crate) fn reverify(d: &Deployment, progress: &dyn Progress) -> Result<(), Refusal> {
     let (report_path, report) = (d.report_label, d.report);
     let p = &report.parameters;
     // A report whose trial list does not fit its own counts is not re-run: its claimed

@@ -1,5 +1,5 @@
 //! Deployment: the last hop. A rule set runs the robot (or the virtual robot) over the
-//! servo bus, but only through the gate ([`gate`]): a passing vetting report whose hashes
+//! servo bus, but only through the gate (`gate`): a passing vetting report whose hashes
 //! match what is deployed now (the exact rule set bytes, the URDF text, the report's own
 //! parameters), whose controller is the rule set's, made the way deploy runs (frozen, the
 //! URDF's robot, the built-in physics), and whose vetting, re-run now, reproduces it bit
@@ -10,12 +10,20 @@
 //!
 //! [`deploy`] is `gaitlab deploy`: everything it needs is checked before the robot moves
 //! (the gate, the controller, the hardware map, `--commands`, the output directory, the
-//! port); then it runs, streaming run.csv ([`log`]); on every stop it switches the torque
+//! port); then it runs, streaming run.csv (`log`); on every stop it switches the torque
 //! off and reads it back from every servo; then it writes leg_angles.svg and deploy.json.
+//!
+//! Public surface: [`deploy`] with its [`DeployRequest`], [`DeployIo`], [`DeployOutcome`]
+//! and [`DeployError`] (and the [`Refusal`] and [`DeployRecord`] these carry), and
+//! [`load_hardware`] (the virtual robot reads the same hardware map); the gate, the log
+//! and the hardware map's loading are crate-private modules (`unreachable_pub` keeps
+//! them so).
 
-pub mod gate;
-pub mod hardware;
-pub mod log;
+#![warn(unreachable_pub)]
+
+mod gate;
+mod hardware;
+mod log;
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -43,13 +51,17 @@ use gaitlab_servo::link::{DryRunLink, Link, LoopbackLink, SerialLink};
 use gaitlab_servo::serial_robot::{self, Cycle, SerialError, SerialRobot};
 use gaitlab_servo::virtual_servos::VirtualServos;
 
-pub use gate::{check, check_as_deployed, reverify, Deployment, Refusal, RuleSet, Urdf};
-pub use log::{DeployRecord, LogRow, RunLog, LOG_HEADER};
+use gate::{check, check_as_deployed, reverify, Deployment, RuleSet, Urdf};
+use log::RunLog;
+
+pub use gate::Refusal;
+pub use hardware::load_hardware;
+pub use log::DeployRecord;
 
 /// Most commands one deployment runs: its log in memory and on disk stays small (run.csv
 /// about 300 bytes a command, 30 MB at the bound), and at the bus's 200 cycles a second
 /// it is more than eight minutes of walking. A longer run is several deployments.
-pub const MAX_COMMANDS: usize = 100_000;
+pub(crate) const MAX_COMMANDS: usize = 100_000;
 
 /// The rule set's own parameters for a frozen run of `commands` commands.
 pub(crate) fn frozen_task(rules: &RuleSetFile, commands: usize) -> TaskParams {

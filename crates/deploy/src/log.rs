@@ -22,7 +22,7 @@ use crate::DeployError;
 
 /// One row of the run log.
 #[derive(Clone, Debug, Serialize)]
-pub struct LogRow {
+pub(crate) struct LogRow {
     pub cycle: usize,
     pub command: String,
     /// The targets sent, one goal-position write each, space-separated (the command's
@@ -37,7 +37,7 @@ pub struct LogRow {
 }
 
 /// The columns of run.csv: [`LogRow`]'s fields, in order (a test checks they agree).
-pub const LOG_HEADER: [&str; 8] = [
+pub(crate) const LOG_HEADER: [&str; 8] = [
     "cycle",
     "command",
     "phases",
@@ -50,7 +50,7 @@ pub const LOG_HEADER: [&str; 8] = [
 
 impl LogRow {
     /// The row of cycle number `i`.
-    pub fn new(i: usize, c: &Cycle) -> Self {
+    pub(crate) fn new(i: usize, c: &Cycle) -> Self {
         let join = |v: &[f64; N_JOINTS]| {
             v.iter()
                 .map(|x| format!("{x:.3}"))
@@ -101,7 +101,7 @@ pub struct DeployRecord {
 }
 
 /// run.csv, open for appending rows.
-pub struct RunLog {
+pub(crate) struct RunLog {
     path: PathBuf,
     file: std::fs::File,
     rows: usize,
@@ -109,7 +109,7 @@ pub struct RunLog {
 
 impl RunLog {
     /// Create `path` (it must not exist) and write the header.
-    pub fn create(path: &Path) -> Result<Self, FileError> {
+    pub(crate) fn create(path: &Path) -> Result<Self, FileError> {
         let err = |source| FileError::Write {
             path: path.to_path_buf(),
             error: source,
@@ -125,7 +125,7 @@ impl RunLog {
     }
 
     /// Append the rows of the cycles not yet logged (`cycles` is every cycle so far).
-    pub fn append(&mut self, cycles: &[Cycle]) -> Result<(), FileError> {
+    pub(crate) fn append(&mut self, cycles: &[Cycle]) -> Result<(), FileError> {
         while self.rows < cycles.len() {
             let row = LogRow::new(self.rows, &cycles[self.rows]);
             let line = row_line(&row).map_err(|source| FileError::Write {
@@ -166,7 +166,11 @@ fn row_line(row: &LogRow) -> std::io::Result<Vec<u8>> {
 }
 
 /// leg_angles.svg and deploy.json of a deployment, in `dir` (run.csv is already there).
-pub fn write_end(dir: &Path, record: &DeployRecord, cycles: &[Cycle]) -> Result<(), DeployError> {
+pub(crate) fn write_end(
+    dir: &Path,
+    record: &DeployRecord,
+    cycles: &[Cycle],
+) -> Result<(), DeployError> {
     let angles: Vec<[f64; N_JOINTS]> = cycles.iter().map(|c| c.angles_deg).collect();
     files::write_plot(
         &dir.join("leg_angles.svg"),
