@@ -26,7 +26,7 @@ use gaitlab_plot::{self as plot, ArmBar};
 
 /// What one arm cost in wall-clock time (`timing.csv`).
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct TimingRow {
+pub(crate) struct TimingRow {
     pub arm: String,
     pub seeds: usize,
     pub learning_s: f64,
@@ -66,7 +66,7 @@ pub struct Comparison {
 
 /// A row of `comparison.csv` (and of the Markdown table).
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct ComparisonRow {
+pub(crate) struct ComparisonRow {
     pub arm: String,
     pub p: f64,
     pub q: f64,
@@ -130,7 +130,7 @@ fn median_abs_turn_per_cm(trials: &[&TrialReport]) -> f64 {
 
 impl ArmResult {
     /// The arm's row of the comparison table.
-    pub fn row(&self) -> ComparisonRow {
+    pub(crate) fn row(&self) -> ComparisonRow {
         let r = &self.result;
         let nominal = r.nominal_trials();
         let family = r.family_trials();
@@ -209,7 +209,7 @@ pub fn arm_boat(exp: &ExperimentFile, arm: &crate::Arm, cal: Option<&Calibration
 
 /// The directory a calibration under `controller` is written to: `calibration/` for the
 /// paper's simultaneous full-speed controller, else `calibration-<execution>[-stroke-<s>]/`.
-pub fn calibration_dir(controller: &Controller) -> String {
+pub(crate) fn calibration_dir(controller: &Controller) -> String {
     let mut d = match controller.execution {
         Execution::Simultaneous => "calibration".to_string(),
         e => format!("calibration-{e}"),
@@ -230,7 +230,11 @@ fn arm_controller(exp: &ExperimentFile, arm: &crate::Arm) -> Controller {
 
 /// The experiment one arm runs: the file with the arm's boat, controller, episodes,
 /// learning body and fine-tuning.
-pub fn arm_experiment(exp: &ExperimentFile, arm: &crate::Arm, boat: BoatParams) -> ExperimentFile {
+pub(crate) fn arm_experiment(
+    exp: &ExperimentFile,
+    arm: &crate::Arm,
+    boat: BoatParams,
+) -> ExperimentFile {
     ExperimentFile {
         name: format!("{} / {}", exp.name, arm.name),
         boat,
@@ -247,23 +251,14 @@ pub fn arm_experiment(exp: &ExperimentFile, arm: &crate::Arm, boat: BoatParams) 
     }
 }
 
-/// Run every arm: calibrate first, once per controller the calibrated arms use (written
-/// to `out/calibration*/`), then the protocol per arm in `out/<arm>/`; the comparison in
-/// `out/comparison.{md,csv,svg}`, and what each arm cost in `out/timing.csv` (wall
-/// clock: the one output that is not reproducible).
-pub fn run(
-    exp: &ExperimentFile,
-    out: &Path,
-    progress: &dyn Progress,
-) -> Result<Comparison, ExperimentError> {
-    let c = run_part(exp, out, progress, &mut Part::whole())?;
-    Ok(c.expect("the whole run has every unit"))
-}
-
 /// Run the `part` of a comparison (`experiment::part`): the calibration (every part
 /// needs it: it decides the calibrated arms' boats, so their units), then each arm's
 /// part, the units numbered across the arms in order; the comparison's tables only for
-/// the whole run, which alone returns it.
+/// the whole run, which alone returns it. The whole run (`Part::whole()`) calibrates
+/// once per controller the calibrated arms use (written to `out/calibration*/`), runs
+/// the protocol per arm in `out/<arm>/`, and writes the comparison in
+/// `out/comparison.{md,csv,svg}` and what each arm cost in `out/timing.csv` (wall clock:
+/// the one output that is not reproducible).
 pub fn run_part(
     exp: &ExperimentFile,
     out: &Path,

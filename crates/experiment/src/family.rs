@@ -33,7 +33,7 @@ pub struct FamilyVet {
 
 /// A row of `family.csv`: one rule set on one perturbed robot.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct FamilyRow {
+pub(crate) struct FamilyRow {
     pub robot: usize,
     /// The robot's `--set` values, `name=value` separated by spaces.
     pub parameters: String,
@@ -49,7 +49,7 @@ pub struct FamilyRow {
 
 /// `name=value` pairs of the overrides set, in `KNOWN` order, to 3 decimals (the exact
 /// values are in each vetting.json).
-pub fn overrides_label(o: &Overrides) -> String {
+pub(crate) fn overrides_label(o: &Overrides) -> String {
     overrides::KNOWN
         .iter()
         .filter_map(|(n, _)| o.get(n).map(|v| format!("{n}={v:.3}")))

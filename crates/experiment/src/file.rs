@@ -399,10 +399,10 @@ impl ExperimentFile {
 }
 
 /// Values of one sweep.
-pub const MAX_SWEEP_VALUES: usize = 10_000;
+pub(crate) const MAX_SWEEP_VALUES: usize = 10_000;
 
 /// Longest name of an experiment or an arm (each names a directory).
-pub const MAX_NAME_CHARS: usize = 100;
+pub(crate) const MAX_NAME_CHARS: usize = 100;
 
 /// A name that becomes one directory under the output root: non-empty letters, digits,
 /// '-', '_', '.', '+', not `.` or `..`, at most [`MAX_NAME_CHARS`]; so no name can point

@@ -18,24 +18,36 @@
 //! each file also using those further down (.ci/check-circles):
 //! {comparison, convergence} -> protocol -> summary -> {sweep, family} -> {units, resume}
 //! -> {transfer, part} -> file; slurm -> file.
+//!
+//! Public surface: the domain modules `comparison`, `convergence`, `resume` and `slurm`,
+//! namespaces the CLI addresses (`comparison::run_part`, `resume::prepare`,
+//! `slurm::check_time`, ...), and at the root the experiment file ([`ExperimentFile`],
+//! [`Arm`], [`Sweep`], [`ExperimentError`]), its parts ([`Part`], [`Shard`]), the protocol's
+//! entry points ([`run`], [`run_part`], [`learn_all`]) and the result types they return
+//! ([`ExperimentResult`], [`WallTime`], [`Transfer`], [`SweepRow`], [`FamilyVet`]); the
+//! other modules are crate-private (`unreachable_pub` keeps them so).
+
+#![warn(unreachable_pub)]
 
 pub mod comparison;
 pub mod convergence;
-pub mod family;
-pub mod file;
-pub mod part;
-pub mod protocol;
+mod family;
+mod file;
+mod part;
+mod protocol;
 pub mod resume;
 pub mod slurm;
-pub mod summary;
-pub mod sweep;
-pub mod transfer;
-pub mod units;
+mod summary;
+mod sweep;
+mod transfer;
+mod units;
 
-pub use family::{overrides_label, FamilyRow, FamilyVet};
+pub use family::FamilyVet;
 pub use file::{Arm, ExperimentError, ExperimentFile, Sweep};
 pub use part::{Part, Shard};
 pub use protocol::{learn_all, run, run_part};
-pub use summary::{ExperimentResult, FamilyCounts};
+pub use summary::{ExperimentResult, WallTime};
 pub use sweep::SweepRow;
-pub use transfer::{mean_falls, median_steps_to_goal, Transfer};
+pub use transfer::Transfer;
+
+pub(crate) use transfer::{mean_falls, median_steps_to_goal};

@@ -23,7 +23,7 @@ pub struct Shard {
 }
 
 /// Most shards one run may be cut into (one per unit at most, in practice).
-pub const MAX_SHARDS: usize = 10_000;
+pub(crate) const MAX_SHARDS: usize = 10_000;
 
 impl Shard {
     /// Parse `K/N` (1 <= K <= N <= 10 000); the error says what is wrong.
@@ -59,7 +59,7 @@ impl std::fmt::Display for Shard {
 
 /// What a process does with one unit.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Todo {
+pub(crate) enum Todo {
     /// Read it back if complete, else do it.
     Do,
     /// Read it back if complete, else note it missing (it is another part's, or the
@@ -114,37 +114,37 @@ impl Part {
 
     /// Whether this part writes the tables and plots (only the whole run does: a shard
     /// writes units, the audit nothing).
-    pub fn writes_tables(&self) -> bool {
+    pub(crate) fn writes_tables(&self) -> bool {
         self.kind == Kind::Whole
     }
 
     /// Whether this part writes units (the whole run and a shard; the audit only reads).
-    pub fn writes_units(&self) -> bool {
+    pub(crate) fn writes_units(&self) -> bool {
         self.kind != Kind::Audit
     }
 
     /// The same part for the next arm of a comparison, whose `seeds` (arm, seed) units
     /// and `all_seeds` sweep and family units follow the previous arms'.
-    pub fn advance(&mut self, seeds: usize, all_seeds: usize) {
+    pub(crate) fn advance(&mut self, seeds: usize, all_seeds: usize) {
         self.offsets.0 += seeds;
         self.offsets.1 += all_seeds;
     }
 
     /// The learning unit of the arm's `i`-th seed (and its nominal vetting: the same
     /// process learns and vets a seed).
-    pub fn seed_unit(&self, i: usize) -> Todo {
+    pub(crate) fn seed_unit(&self, i: usize) -> Todo {
         self.todo(self.offsets.0 + i, Todo::Read)
     }
 
     /// The nominal vetting of the arm's `i`-th seed: done by the part that learns it;
     /// another shard's is left alone.
-    pub fn seed_vet_unit(&self, i: usize) -> Todo {
+    pub(crate) fn seed_vet_unit(&self, i: usize) -> Todo {
         self.todo(self.offsets.0 + i, Todo::Skip)
     }
 
     /// The `j`-th unit of the arm that vets every rule set (sweep values, then family
     /// robots).
-    pub fn all_seeds_unit(&self, j: usize) -> Todo {
+    pub(crate) fn all_seeds_unit(&self, j: usize) -> Todo {
         self.todo(self.offsets.1 + j, Todo::Skip)
     }
 
@@ -158,7 +158,7 @@ impl Part {
     }
 
     /// Note a unit that is not complete (its directory).
-    pub fn note_missing(&self, dir: &Path) {
+    pub(crate) fn note_missing(&self, dir: &Path) {
         self.missing
             .lock()
             .expect("no panic holding it")
@@ -166,7 +166,7 @@ impl Part {
     }
 
     /// Note a unit of this shard that waits for other shards' rule sets.
-    pub fn note_pending(&self, dir: &Path) {
+    pub(crate) fn note_pending(&self, dir: &Path) {
         self.pending
             .lock()
             .expect("no panic holding it")

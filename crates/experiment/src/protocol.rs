@@ -54,7 +54,7 @@ pub fn learn_all(
 /// The robots the grounding rounds measure on besides the nominal one (with
 /// `grounding.family`): as many as the `[family]` has, drawn from its ranges with
 /// another seed, so that grounding never measures a robot the family vets.
-pub fn grounding_family(exp: &ExperimentFile) -> Vec<gaitlab_physics::Overrides> {
+pub(crate) fn grounding_family(exp: &ExperimentFile) -> Vec<gaitlab_physics::Overrides> {
     match (&exp.family, exp.grounding.family) {
         (Some(f), true) => gaitlab_lab::family::Family {
             seed: f.seed.wrapping_add(GROUNDING_FAMILY_SEED),
@@ -66,7 +66,7 @@ pub fn grounding_family(exp: &ExperimentFile) -> Vec<gaitlab_physics::Overrides>
 }
 
 /// Added to the family's seed for the robots grounding measures on.
-pub const GROUNDING_FAMILY_SEED: u64 = 1_000_003;
+pub(crate) const GROUNDING_FAMILY_SEED: u64 = 1_000_003;
 
 /// One seed's learning run (boat or physics, then the fine-tuning).
 fn learn_seed(

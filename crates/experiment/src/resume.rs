@@ -20,7 +20,7 @@ use gaitlab_lab::vetting::VetReport;
 use gaitlab_plot::Trajectory;
 
 /// The run record's file name, in the experiment's output directory.
-pub const RUN_RECORD: &str = "gaitlab-run.json";
+pub(crate) const RUN_RECORD: &str = "gaitlab-run.json";
 const SCHEMA: &str = "gaitlab-run/1";
 
 /// `gaitlab-run.json`.
@@ -37,7 +37,7 @@ struct RunRecord {
 
 /// What identifies an experiment run: the experiment as run (the file with `--seeds`,
 /// `--set` and `--boat-params` applied) and the text of its URDF.
-pub fn experiment_hash(exp: &ExperimentFile, urdf_xml: &str) -> String {
+pub(crate) fn experiment_hash(exp: &ExperimentFile, urdf_xml: &str) -> String {
     let json = serde_json::to_string(exp).expect("an experiment serializes");
     units::inputs_hash(&[b"experiment", json.as_bytes(), urdf_xml.as_bytes()])
 }

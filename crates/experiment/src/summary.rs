@@ -44,7 +44,7 @@ pub(crate) struct SummaryRow {
 
 /// How the (rule set, perturbed robot) pairs of a family fared.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct FamilyCounts {
+pub(crate) struct FamilyCounts {
     /// Pairs that passed vetting.
     pub transferred: usize,
     /// Pairs whose first trial reached the goal (falls allowed).
@@ -91,7 +91,7 @@ pub(crate) fn per_cm(v: Option<f64>) -> String {
 
 impl ExperimentResult {
     /// Runs whose robot reached the goal in every episode of the late window.
-    pub fn learned(&self) -> usize {
+    pub(crate) fn learned(&self) -> usize {
         self.runs
             .iter()
             .filter(|r| r.late_goals == r.late_window)
@@ -99,7 +99,7 @@ impl ExperimentResult {
     }
 
     /// Rule sets that passed vetting on the physics model.
-    pub fn transferred(&self) -> usize {
+    pub(crate) fn transferred(&self) -> usize {
         self.transfers.iter().filter(|t| t.transferred()).count()
     }
 
@@ -108,7 +108,7 @@ impl ExperimentResult {
     }
 
     /// Robots of the family the rule set of `seed` transferred to.
-    pub fn family_transfers_of(&self, seed: u64) -> usize {
+    pub(crate) fn family_transfers_of(&self, seed: u64) -> usize {
         self.family
             .iter()
             .filter(|f| {
@@ -120,7 +120,7 @@ impl ExperimentResult {
     }
 
     /// Every vetting on the family, counted.
-    pub fn family_counts(&self) -> FamilyCounts {
+    pub(crate) fn family_counts(&self) -> FamilyCounts {
         let mut c = FamilyCounts::default();
         for v in self.family.iter().flat_map(|f| &f.transfers) {
             c.pairs += 1;
@@ -131,12 +131,12 @@ impl ExperimentResult {
     }
 
     /// Reports of the first trial on the nominal robot.
-    pub fn nominal_trials(&self) -> Vec<&TrialReport> {
+    pub(crate) fn nominal_trials(&self) -> Vec<&TrialReport> {
         self.transfers.iter().filter_map(|t| t.first()).collect()
     }
 
     /// Reports of the first trial on every robot of the family.
-    pub fn family_trials(&self) -> Vec<&TrialReport> {
+    pub(crate) fn family_trials(&self) -> Vec<&TrialReport> {
         self.family
             .iter()
             .flat_map(|f| &f.transfers)
@@ -292,7 +292,7 @@ impl ExperimentResult {
     }
 
     /// Rule sets whose gait's arc on physics reaches the goal (the cycle screen).
-    pub fn cycle_screen_passes(&self) -> usize {
+    pub(crate) fn cycle_screen_passes(&self) -> usize {
         self.transfers
             .iter()
             .filter(|t| t.report.cycle_screen.passes())

@@ -16,7 +16,7 @@ pub struct Transfer {
 
 impl Transfer {
     /// The rule set passed vetting.
-    pub fn transferred(&self) -> bool {
+    pub(crate) fn transferred(&self) -> bool {
         self.report.verdict.passed
     }
 
@@ -26,7 +26,7 @@ impl Transfer {
 }
 
 /// Median commands to the goal of the trials that reached it (`None` if none did).
-pub fn median_steps_to_goal(trials: &[&TrialReport]) -> Option<f64> {
+pub(crate) fn median_steps_to_goal(trials: &[&TrialReport]) -> Option<f64> {
     let mut steps: Vec<f64> = trials
         .iter()
         .filter_map(|t| t.steps_to_goal.map(|s| s as f64))
@@ -35,7 +35,7 @@ pub fn median_steps_to_goal(trials: &[&TrialReport]) -> Option<f64> {
 }
 
 /// Mean falls per trial (0 for no trials).
-pub fn mean_falls(trials: &[&TrialReport]) -> f64 {
+pub(crate) fn mean_falls(trials: &[&TrialReport]) -> f64 {
     trials.iter().map(|t| t.falls as f64).sum::<f64>() / trials.len().max(1) as f64
 }
 

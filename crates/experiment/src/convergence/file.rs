@@ -25,7 +25,7 @@ pub struct Setting {
 
 impl Setting {
     /// The full physics parameters of this setting.
-    pub fn params(&self) -> PhysicsParams {
+    pub(crate) fn params(&self) -> PhysicsParams {
         PhysicsParams {
             dt: self.dt,
             solver_iterations: self.solver_iterations,
@@ -36,7 +36,7 @@ impl Setting {
     }
 
     /// A short name: `multibody 2 ms 4×8`.
-    pub fn label(&self) -> String {
+    pub(crate) fn label(&self) -> String {
         format!(
             "{} {} ms {}×{}",
             self.joints.name(),
@@ -47,7 +47,7 @@ impl Setting {
     }
 
     /// No longer a step, no fewer iterations or sweeps than `other`, and not the same.
-    pub fn is_finer_than(&self, other: &Setting) -> bool {
+    pub(crate) fn is_finer_than(&self, other: &Setting) -> bool {
         self.dt <= other.dt
             && self.solver_iterations >= other.solver_iterations
             && self.pgs_iterations >= other.pgs_iterations
@@ -58,7 +58,7 @@ impl Setting {
     /// Solver iterations per simulated second: the work that dominates a multibody step
     /// (its mass matrix is rebuilt once per iteration), used to rank settings by cost
     /// without a clock.
-    pub fn iterations_per_second(&self) -> f64 {
+    pub(crate) fn iterations_per_second(&self) -> f64 {
         self.solver_iterations as f64 / self.dt
     }
 }
@@ -151,7 +151,7 @@ pub enum StudyFileError {
 
 impl StudyFile {
     /// Parse a study document; `path` names it in errors.
-    pub fn from_toml(text: &str, path: &Path) -> Result<Self, StudyFileError> {
+    pub(crate) fn from_toml(text: &str, path: &Path) -> Result<Self, StudyFileError> {
         let invalid = |message: String| StudyFileError::Invalid {
             path: path.to_path_buf(),
             message,
@@ -175,7 +175,7 @@ impl StudyFile {
     }
 
     /// Check ranges; the message names the field.
-    pub fn validate(&self) -> Result<(), String> {
+    pub(crate) fn validate(&self) -> Result<(), String> {
         if !(1..=gaitlab_core::action::N_COMMANDS).contains(&self.commands) {
             return Err(format!(
                 "commands must be between 1 and 65536, got {}",

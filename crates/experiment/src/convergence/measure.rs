@@ -34,7 +34,7 @@ pub struct Example1 {
 }
 
 /// Run Example 1 on a model built by `target`.
-pub fn example_1(target: &PhysicsSpec) -> Result<Example1, PhysicsError> {
+pub(crate) fn example_1(target: &PhysicsSpec) -> Result<Example1, PhysicsError> {
     let mut m = target.model()?;
     let start = m.reset(&Command::STANDING, Pose::default())?;
     let to = Command([LegAction::BackDown; N_LEGS]);
@@ -53,7 +53,7 @@ pub fn example_1(target: &PhysicsSpec) -> Result<Example1, PhysicsError> {
 
 /// Verdicts of commands executed from standing, with what they cost.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Standing {
+pub(crate) struct Standing {
     /// Whether each command's move ended statically stable, in sample order.
     pub stable: Vec<bool>,
     /// Simulated time, s, and physics steps, over all the commands (resets included).
@@ -67,7 +67,7 @@ pub struct Standing {
 /// Reset each command's model in `11111111`, execute the command (no set-back: the
 /// verdict is the move's), and record whether it ended stable. `progress` ticks after
 /// each.
-pub fn from_standing(
+pub(crate) fn from_standing(
     target: &PhysicsSpec,
     commands: &[Command],
     progress: &dyn Progress,
@@ -106,11 +106,11 @@ pub fn from_standing(
 }
 
 /// One designed move: (forward cm, sideways cm, rotation degrees, ended unstable).
-pub type Move = (f64, f64, f64, bool);
+pub(crate) type Move = (f64, f64, f64, bool);
 
 /// The calibration design's transitions (seed 1, margins of 2 cm, so none should fall),
 /// each from its settled `from` stance.
-pub fn design_moves(
+pub(crate) fn design_moves(
     target: &PhysicsSpec,
     robot: &RobotSpec,
     transitions: usize,
@@ -140,7 +140,7 @@ pub struct RuleSetRun {
 }
 
 /// Vet every rule set once in `mode` (the vetting's other defaults), in parallel.
-pub fn vet_rule_sets(
+pub(crate) fn vet_rule_sets(
     target: &PhysicsSpec,
     rule_sets: &[RuleSetText],
     mode: Mode,

@@ -9,9 +9,9 @@
 //! Modules: `file` (the study's TOML), `measure` (one setting's measures), `report`
 //! (comparison, criteria, choice, table).
 
-pub mod file;
-pub mod measure;
-pub mod report;
+mod file;
+mod measure;
+mod report;
 
 use gaitlab_physics::PhysicsSpec;
 use std::path::Path;
@@ -19,7 +19,8 @@ use std::path::Path;
 use serde::Serialize;
 
 pub use file::{Criteria, Setting, StudyFile, StudyFileError};
-pub use report::{SettingResult, Study, Tolerances};
+pub use measure::{Example1, RuleSetRun};
+pub use report::{Checks, MoveRms, SettingResult, Study, Tolerances};
 
 use crate::protocol::learn_all;
 use crate::{ExperimentError, ExperimentFile};
@@ -66,7 +67,7 @@ pub enum ConvergenceError {
 /// One row of `timing.csv`: what a setting's from-standing commands cost in wall-clock
 /// time. The one output of a study that is not reproducible.
 #[derive(Clone, Debug, Serialize)]
-pub struct Timing {
+pub(crate) struct Timing {
     pub setting: String,
     pub simulated_s: f64,
     pub busy_s: f64,

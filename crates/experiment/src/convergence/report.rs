@@ -10,7 +10,7 @@ use gaitlab_core::stats::rms;
 use gaitlab_lab::markdown::{Align::*, Table};
 
 /// Version of `convergence.json`.
-pub const SCHEMA: u32 = 2;
+pub(crate) const SCHEMA: u32 = 2;
 
 /// How many disagreeing commands a result names.
 const MAX_EXAMPLES: usize = 20;
@@ -44,7 +44,7 @@ pub struct Tolerances {
 impl Tolerances {
     /// The tolerances of `criteria`, from the reference's measures `r` and its finer
     /// run's `f`.
-    pub fn new(criteria: &Criteria, r: &Measured, f: &Measured) -> Self {
+    pub(crate) fn new(criteria: &Criteria, r: &Measured, f: &Measured) -> Self {
         let spread = move_rms(f, r);
         let k = criteria.move_rms_spread;
         let s = criteria.example_1_symmetry;
@@ -83,12 +83,12 @@ pub struct Checks {
 
 impl Checks {
     /// The measures that need no rule-set vetting all pass.
-    pub fn cheap(&self) -> bool {
+    pub(crate) fn cheap(&self) -> bool {
         self.example_1 && self.standing && self.moves
     }
 
     /// Every criterion was measured and met.
-    pub fn all(&self) -> bool {
+    pub(crate) fn all(&self) -> bool {
         self.cheap() && self.frozen_verdicts == Some(true) && self.learning_verdicts == Some(true)
     }
 }
@@ -119,7 +119,7 @@ pub struct SettingResult {
 }
 
 /// The raw measures of a setting, before comparison.
-pub struct Measured {
+pub(crate) struct Measured {
     pub setting: Setting,
     pub example_1: Example1,
     pub standing: Standing,
@@ -142,7 +142,12 @@ fn move_rms(m: &Measured, r: &Measured) -> MoveRms {
 
 /// Compare `m` with the reference's measures `r` (the reference compares with itself)
 /// against the tolerances `t`.
-pub fn compare(m: &Measured, r: &Measured, commands: &[Command], t: &Tolerances) -> SettingResult {
+pub(crate) fn compare(
+    m: &Measured,
+    r: &Measured,
+    commands: &[Command],
+    t: &Tolerances,
+) -> SettingResult {
     let measured_standing = !m.standing.stable.is_empty();
     let same = m
         .standing
@@ -219,7 +224,7 @@ pub struct Study {
 }
 
 /// The cheapest candidate meeting every criterion.
-pub fn choose(candidates: &[SettingResult]) -> Option<&SettingResult> {
+pub(crate) fn choose(candidates: &[SettingResult]) -> Option<&SettingResult> {
     candidates.iter().filter(|c| c.checks.all()).min_by(|a, b| {
         let key = |c: &SettingResult| {
             (

@@ -8,14 +8,14 @@ use crate::file::ExperimentFile;
 
 /// Most tasks of one array: Slurm's default `MaxArraySize` is 1001, clusters raise it;
 /// beyond this many a study is better split into several experiments (docs/cluster.md).
-pub const MAX_ARRAY_SIZE: usize = 10_000;
+pub(crate) const MAX_ARRAY_SIZE: usize = 10_000;
 
 /// CPUs each shard asks for unless told (`--cpus-per-task`): a shard's units run in
 /// parallel on them (`--jobs`), two keeps a task schedulable on almost any node.
 pub const DEFAULT_CPUS_PER_TASK: u32 = 2;
 
 /// Most CPUs one task may ask for (larger than any node).
-pub const MAX_CPUS_PER_TASK: u32 = 4096;
+pub(crate) const MAX_CPUS_PER_TASK: u32 = 4096;
 
 /// How an experiment's units are dealt to shards (`part.rs`): its (arm, seed) runs, each
 /// learned and vetted on the nominal robot by one shard, and the units that vet every
@@ -42,7 +42,7 @@ impl ShardUnits {
     }
 
     /// Most shards that each own a unit.
-    pub fn max_shards(&self) -> usize {
+    pub(crate) fn max_shards(&self) -> usize {
         self.seed_runs.max(self.all_seeds)
     }
 }

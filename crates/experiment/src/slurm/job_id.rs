@@ -8,7 +8,7 @@ use std::process::Output;
 use super::SlurmError;
 
 /// The job id in what `sbatch --parsable` prints: `ID` or `ID;CLUSTER`.
-pub fn parse_job_id(stdout: &str) -> Option<String> {
+pub(crate) fn parse_job_id(stdout: &str) -> Option<String> {
     let line = stdout.lines().map(str::trim).rfind(|l| !l.is_empty())?;
     let id = line.split(';').next()?.trim();
     (!id.is_empty() && id.bytes().all(|b| b.is_ascii_digit())).then(|| id.to_string())

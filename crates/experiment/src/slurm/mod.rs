@@ -24,11 +24,10 @@ use gaitlab_lab::files::FileError;
 
 pub use checks::{
     check_array_size, check_cpus, check_out, check_partition, check_time, default_array_size,
-    ShardUnits, DEFAULT_CPUS_PER_TASK, MAX_ARRAY_SIZE, MAX_CPUS_PER_TASK,
+    ShardUnits, DEFAULT_CPUS_PER_TASK,
 };
-pub use job_id::parse_job_id;
 pub use quote::shell_quote;
-pub use script::{Scripts, SlurmJob, MERGE_SCRIPT, SHARDS_SCRIPT, SLURM_DIR, SWEEP_FAMILY_SCRIPT};
+pub use script::{Scripts, SlurmJob};
 pub use submit::{find_on_path, SbatchCommand, Submission, Submitted};
 
 #[derive(Debug, thiserror::Error)]

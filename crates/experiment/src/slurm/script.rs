@@ -8,10 +8,10 @@ use super::SlurmError;
 use gaitlab_lab::files::{self, FileError};
 
 /// Where the scripts and the jobs' logs go, under the experiment's output directory.
-pub const SLURM_DIR: &str = "slurm";
-pub const SHARDS_SCRIPT: &str = "shards.sbatch";
-pub const SWEEP_FAMILY_SCRIPT: &str = "sweep-family.sbatch";
-pub const MERGE_SCRIPT: &str = "merge.sbatch";
+pub(crate) const SLURM_DIR: &str = "slurm";
+pub(crate) const SHARDS_SCRIPT: &str = "shards.sbatch";
+pub(crate) const SWEEP_FAMILY_SCRIPT: &str = "sweep-family.sbatch";
+pub(crate) const MERGE_SCRIPT: &str = "merge.sbatch";
 
 /// Everything the two scripts say. Paths are absolute: the jobs run on other nodes, in
 /// another working directory.
@@ -123,7 +123,7 @@ impl SlurmJob {
     }
 
     /// `shards.sbatch`: the first job array; task K runs shard K of N into `out`.
-    pub fn shards_script(&self) -> String {
+    pub(crate) fn shards_script(&self) -> String {
         let n = self.array_size;
         let comment = format!(
             "# Written by `gaitlab experiment --slurm` (docs/cluster.md). Task K of this array runs\n\
@@ -144,7 +144,7 @@ impl SlurmJob {
     /// `sweep-family.sbatch`, when the experiment has sweep or family units: shards
     /// 1..=min(N, those units) run again after the first array, now that every seed is
     /// learned, to do the units they left pending.
-    pub fn sweep_family_script(&self) -> Option<String> {
+    pub(crate) fn sweep_family_script(&self) -> Option<String> {
         let tasks = self.second_pass();
         (tasks > 0).then(|| {
             let comment = format!(
@@ -166,7 +166,7 @@ impl SlurmJob {
 
     /// `merge.sbatch`: the summary, tables and plots from the shards' units, run when
     /// every task has succeeded (`--dependency=afterok:<last array>`, given at submission).
-    pub fn merge_script(&self) -> String {
+    pub(crate) fn merge_script(&self) -> String {
         let mut lines = self.header(&format!("gaitlab-{}-merge", self.name), None, "merge.out");
         // A failed shard makes the dependency unsatisfiable: cancel the merge rather than
         // leave it pending for ever.
