@@ -9,7 +9,7 @@ use std::path::Path;
 use std::process::Output;
 
 use gaitlab_experiment::ExperimentFile;
-use gaitlab_lab::calibration::params_file::BoatParamsFile;
+use gaitlab_lab::calibration::BoatParamsFile;
 
 fn calibrate(out: &Path) -> Output {
     gaitlab(&[

@@ -6,7 +6,7 @@ use anyhow::Result;
 use clap::Args;
 
 use super::common::TurnArg;
-use gaitlab_lab::gait_file;
+use gaitlab_lab::run_on_boat;
 
 /// Run a hand-written gait on the boat model and print each step as CSV.
 ///
@@ -34,7 +34,7 @@ pub struct BoatArgs {
 }
 
 pub fn run(a: BoatArgs) -> Result<()> {
-    let csv = gait_file::run_on_boat(&a.commands, a.turn.into(), a.urdf.as_deref())?;
+    let csv = run_on_boat(&a.commands, a.turn.into(), a.urdf.as_deref())?;
     say!("{}", csv.trim_end());
     Ok(())
 }

@@ -11,7 +11,7 @@ use super::args::RobotArgs;
 use super::common::{ControllerArgs, QuietArgs};
 use super::progress::{progress, Bar};
 use gaitlab_boat::BoatParams;
-use gaitlab_lab::calibration::params_file as boat_params;
+use gaitlab_lab::calibration::load_params;
 use gaitlab_lab::calibration::{self, DesignSettings};
 
 /// Fit the boat model's parameters to the physics model from a set of leg transitions.
@@ -79,7 +79,7 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
     let controller = a.controller.controller()?;
     let robot = a.robot.load()?;
     let base = match &a.boat_params {
-        Some(p) => boat_params::load_params(p)?,
+        Some(p) => load_params(p)?,
         None => BoatParams::default(),
     };
     let target = robot.spec();

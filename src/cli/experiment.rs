@@ -19,7 +19,7 @@ use gaitlab_experiment::resume::Entry;
 use gaitlab_experiment::slurm::shell_quote;
 use gaitlab_experiment::{self as experiment, ExperimentFile};
 use gaitlab_experiment::{comparison, resume, Part, Shard};
-use gaitlab_lab::calibration::params_file as boat_params;
+use gaitlab_lab::calibration::load_params;
 use gaitlab_physics::overrides::Overrides;
 
 /// Run an experiment file: learning per seed, vetting on physics, sweep, family, arms.
@@ -155,7 +155,7 @@ pub fn run(a: ExperimentArgs) -> Result<()> {
     }
     exp.set = exp.set.merged(&Overrides::parse(&a.set)?);
     if let Some(b) = &a.boat_params {
-        exp.boat = boat_params::load_params(b)?;
+        exp.boat = load_params(b)?;
     }
     let out = a
         .out

@@ -8,7 +8,7 @@ use anyhow::Result;
 use clap::Args;
 
 use super::args::RobotArgs;
-use gaitlab_lab::mjcf_export;
+use gaitlab_lab::export_mjcf;
 
 /// Write the robot as MuJoCo MJCF, to check the physics model in a second engine.
 ///
@@ -31,7 +31,7 @@ pub struct ExportMjcfArgs {
 }
 
 pub fn run(a: ExportMjcfArgs) -> Result<()> {
-    let done = mjcf_export::export_mjcf(&a.robot.load()?, a.out.as_deref())?;
+    let done = export_mjcf(&a.robot.load()?, a.out.as_deref())?;
     match &done.written {
         Some(path) => say!("{} as MJCF in {}", done.urdf_label, path.display()),
         None => {

@@ -9,7 +9,7 @@ use super::common::{ControllerArgs, QuietArgs};
 use super::progress::{progress, Bar};
 use super::signals;
 use gaitlab_experiment::ExperimentFile;
-use gaitlab_lab::calibration::params_file as boat_params;
+use gaitlab_lab::calibration::load_params;
 use gaitlab_lab::learning::learn;
 use gaitlab_lab::{outputs, units};
 
@@ -57,7 +57,7 @@ pub fn run(a: LearnArgs) -> Result<()> {
         None => ExperimentFile::default(),
     };
     if let Some(b) = &a.boat_params {
-        exp.boat = boat_params::load_params(b)?;
+        exp.boat = load_params(b)?;
     }
     if let Some(m) = a.min_margin {
         if !m.is_finite() {

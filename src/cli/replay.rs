@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 
-use gaitlab_lab::vetting::trace;
+use gaitlab_lab::vetting::write_replay;
 
 /// Write the 3D replay page of recorded physics trials, to open in a browser.
 ///
@@ -28,7 +28,7 @@ pub struct ReplayArgs {
 }
 
 pub fn run(a: ReplayArgs) -> Result<()> {
-    let done = trace::write_replay(&a.input, a.out.as_deref())?;
+    let done = write_replay(&a.input, a.out.as_deref())?;
     say!(
         "3D replay of {} trial{} in {} ({:.1} MB): open it in a browser",
         done.traces,

@@ -10,7 +10,7 @@ use serde::Serialize;
 use super::common::{mark_out, prepare_out};
 use gaitlab_lab::inputs;
 use gaitlab_lab::ruleset::RuleSetFile;
-use gaitlab_lab::trial;
+use gaitlab_lab::{run_boat_trial, write_trial};
 use gaitlab_lcs::episode::Mode;
 
 /// Run a learned rule set for one episode on the boat model it learned on.
@@ -46,7 +46,7 @@ pub fn run(a: TrialArgs) -> Result<()> {
         prepare_out(dir)?;
     }
     let seed = a.seed.unwrap_or(file.seed);
-    let t = trial::run_boat_trial(&file, &robot, mode, seed);
+    let t = run_boat_trial(&file, &robot, mode, seed);
     say!(
         "{}: {} in {} steps ({} falls, {} steps back), {} rules at the end, seed {seed}",
         a.rules.display(),
@@ -61,7 +61,7 @@ pub fn run(a: TrialArgs) -> Result<()> {
         t.record.rules
     );
     if let Some(dir) = &a.out {
-        trial::write_trial(dir, &t, &file.params.task)?;
+        write_trial(dir, &t, &file.params.task)?;
         mark_out(dir, "trial", &a)?;
         say!("Outputs in {}", dir.display());
     }

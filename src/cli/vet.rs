@@ -13,8 +13,8 @@ use super::args::RobotArgs;
 use super::common::{mark_out, prepare_out, QuietArgs};
 use super::progress::{progress, Bar};
 use gaitlab_core::limits;
-use gaitlab_lab::calibration::params_file as boat_params;
-use gaitlab_lab::grounding::file::CorrectionsFile;
+use gaitlab_lab::calibration::load_params;
+use gaitlab_lab::grounding::CorrectionsFile;
 use gaitlab_lab::inputs;
 use gaitlab_lab::provenance::sha256_hex;
 use gaitlab_lab::vetting::{self, VetSettings};
@@ -57,7 +57,7 @@ pub struct VetArgs {
     #[arg(long)]
     pub replay: bool,
     /// With --replay: a frame every N physics steps (1..=10000).
-    #[arg(long = "frame-every", value_name = "N", default_value_t = vetting::settings::DEFAULT_FRAME_EVERY, requires = "replay")]
+    #[arg(long = "frame-every", value_name = "N", default_value_t = vetting::DEFAULT_FRAME_EVERY, requires = "replay")]
     pub frame_every: usize,
     /// Seed of the trials' random streams [default: the rule set's seed].
     #[arg(long)]
@@ -103,7 +103,7 @@ pub fn run(a: VetArgs) -> Result<ExitCode> {
         .map_err(anyhow::Error::msg)?;
     // Every input is read and checked before anything is written.
     let (mut boat, mut boat_source) = match &a.boat_params {
-        Some(p) => (boat_params::load_params(p)?, p.display().to_string()),
+        Some(p) => (load_params(p)?, p.display().to_string()),
         None => (file.params.boat.clone(), "rule set".to_string()),
     };
     if let Some(p) = &a.corrections {
@@ -158,10 +158,7 @@ pub fn run(a: VetArgs) -> Result<ExitCode> {
         started.elapsed().as_secs_f64()
     );
     if a.replay {
-        say!(
-            "3D replay in {}",
-            dir.join(vetting::trace::REPLAY_PAGE).display()
-        );
+        say!("3D replay in {}", dir.join(vetting::REPLAY_PAGE).display());
     }
     Ok(if v.report.verdict.passed {
         ExitCode::SUCCESS

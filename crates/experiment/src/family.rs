@@ -12,12 +12,12 @@ use crate::resume;
 use crate::transfer::{tick_read_back, Transfer};
 use crate::units::Units;
 use gaitlab_core::progress::Progress;
-use gaitlab_lab::family::Family;
 use gaitlab_lab::files::{self};
 use gaitlab_lab::outputs::{self};
 use gaitlab_lab::ruleset::RuleSetText;
 use gaitlab_lab::units;
 use gaitlab_lab::vetting::{self, VetSettings};
+use gaitlab_lab::Family;
 use gaitlab_physics::overrides::{self, Overrides};
 use rayon::prelude::*;
 

@@ -13,14 +13,13 @@ use gaitlab_core::limits;
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::task::TaskParams;
 use gaitlab_core::urdf::UrdfError;
-use gaitlab_lab::calibration::params_file::{self as boat_params, BoatParamsError};
-use gaitlab_lab::calibration::{CalibrationError, DesignSettings};
-use gaitlab_lab::family::Family;
+use gaitlab_lab::calibration::{load_params, BoatParamsError, CalibrationError, DesignSettings};
 use gaitlab_lab::files::{self, FileError};
 use gaitlab_lab::grounding::Grounding;
 use gaitlab_lab::learning::{LearnOn, LearningParams};
 use gaitlab_lab::outputs::OutputError;
 use gaitlab_lab::vetting::{VetError, VetSettings};
+use gaitlab_lab::Family;
 use gaitlab_lcs::classifier::ClassifierParams;
 use gaitlab_physics::overrides::{self, OverrideError, Overrides};
 use gaitlab_physics::{PhysicsError, PhysicsParams};
@@ -244,11 +243,10 @@ impl ExperimentFile {
                     b.clone()
                 };
                 // Read now, so that a bad file fails before any learning.
-                let params =
-                    boat_params::load_params(&b).map_err(|e| ExperimentError::Invalid {
-                        path: path.to_path_buf(),
-                        message: format!("arm[{i}].boat_params: {e}"),
-                    })?;
+                let params = load_params(&b).map_err(|e| ExperimentError::Invalid {
+                    path: path.to_path_buf(),
+                    message: format!("arm[{i}].boat_params: {e}"),
+                })?;
                 arm.boat = Some(params);
                 arm.boat_params = Some(b);
             }

@@ -22,8 +22,8 @@ use gaitlab_core::history::falls;
 use gaitlab_core::progress::{Phase, Progress};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::urdf::{self};
-use gaitlab_lab::grounding::file::{CorrectionsFile, CORRECTIONS_SCHEMA};
 use gaitlab_lab::grounding::{ground, Round};
+use gaitlab_lab::grounding::{CorrectionsFile, CORRECTIONS_SCHEMA};
 use gaitlab_lab::learning::{fine_tune, learn, learn_on, LearnOn, LearningRun};
 use gaitlab_lab::outputs::{self, OutputError};
 use gaitlab_lab::provenance::{sha256_hex, Hashed};
@@ -56,7 +56,7 @@ pub fn learn_all(
 /// another seed, so that grounding never measures a robot the family vets.
 pub(crate) fn grounding_family(exp: &ExperimentFile) -> Vec<gaitlab_physics::Overrides> {
     match (&exp.family, exp.grounding.family) {
-        (Some(f), true) => gaitlab_lab::family::Family {
+        (Some(f), true) => gaitlab_lab::Family {
             seed: f.seed.wrapping_add(GROUNDING_FAMILY_SEED),
             ..f.clone()
         }

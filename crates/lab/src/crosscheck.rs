@@ -114,20 +114,8 @@ impl DisagreementKind {
         DisagreementKind::SettledOnFewerFeet,
     ];
 
-    /// Snake-case name, as serialized.
-    pub fn name(self) -> &'static str {
-        match self {
-            DisagreementKind::Tipped => "tipped",
-            DisagreementKind::StoodUnsupported => "stood_unsupported",
-            DisagreementKind::StoodOutside => "stood_outside",
-            DisagreementKind::HeldByLiftedFoot => "held_by_lifted_foot",
-            DisagreementKind::SettledOnCommandedFeet => "settled_on_commanded_feet",
-            DisagreementKind::SettledOnFewerFeet => "settled_on_fewer_feet",
-        }
-    }
-
     /// One line for the docs.
-    pub fn description(self) -> &'static str {
+    pub(crate) fn description(self) -> &'static str {
         match self {
             DisagreementKind::Tipped => "boat stable, physics fell",
             DisagreementKind::StoodUnsupported => {
@@ -414,7 +402,7 @@ pub fn cross_check_with(
 
 impl CrossCheck {
     /// Summarise rows (in their order, which decides the examples kept).
-    pub fn from_rows(rows: &[CrossCheckRow], options: &CrossCheckOptions) -> Self {
+    pub(crate) fn from_rows(rows: &[CrossCheckRow], options: &CrossCheckOptions) -> Self {
         let mut table = StabilityTable::default();
         let mut kinds: Vec<KindTally> = DisagreementKind::ALL
             .iter()
@@ -487,19 +475,6 @@ impl CrossCheck {
             margin_signs: signs,
             foot_contacts: feet,
         }
-    }
-
-    /// The tally of one kind of disagreement.
-    pub fn kind(&self, kind: DisagreementKind) -> &Tally {
-        // `from_rows` fills every kind; the fallback only serves hand-built values.
-        static EMPTY: Tally = Tally {
-            count: 0,
-            examples: Vec::new(),
-        };
-        self.disagreements
-            .iter()
-            .find(|t| t.kind == kind)
-            .map_or(&EMPTY, |t| &t.tally)
     }
 
     /// A short Markdown summary: the 2×2 table, the kinds of disagreement with a few

@@ -51,7 +51,7 @@ pub fn read_to_string(path: &Path) -> Result<String, FileError> {
 }
 
 /// Read a whole file of at most [`limits::MAX_FILE_BYTES`] as bytes (docs/limits.md).
-pub fn read_bytes(path: &Path) -> Result<Vec<u8>, FileError> {
+pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>, FileError> {
     limits::read_bounded(path).map_err(|error| FileError::Read {
         path: path.to_path_buf(),
         error,

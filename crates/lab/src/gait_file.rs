@@ -11,7 +11,7 @@ use gaitlab_core::limits;
 use gaitlab_core::urdf::UrdfError;
 
 /// The header of [`run_on_boat`]'s CSV.
-pub const HEADER: &str = "step,command,F,M,dv,dtheta,x,y,theta,stable";
+pub(crate) const HEADER: &str = "step,command,F,M,dv,dtheta,x,y,theta,stable";
 
 /// Why a gait file could not be run.
 #[derive(Debug, thiserror::Error)]

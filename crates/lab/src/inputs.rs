@@ -46,7 +46,7 @@ pub enum InputError {
 
 /// The physics parameters of the TOML file at `path` (any subset of an experiment file's
 /// `[physics]` table), validated; the built-in ones when there is no file.
-pub fn load_physics(path: Option<&Path>) -> Result<PhysicsParams, InputError> {
+pub(crate) fn load_physics(path: Option<&Path>) -> Result<PhysicsParams, InputError> {
     let Some(p) = path else {
         return Ok(PhysicsParams::default());
     };

@@ -108,7 +108,7 @@ pub fn learn_on<B: Body>(
 
 /// The ChaCha8 stream of `seed` that fine-tuning draws from (learning uses stream 0, the
 /// boat's noise stream 1).
-pub const FINE_TUNE_STREAM: u64 = 2;
+pub(crate) const FINE_TUNE_STREAM: u64 = 2;
 
 /// Continue `run` for `episodes` more episodes on `body` (fine-tuning a boat-learned rule
 /// set on the physics model), numbered after its own, from stream

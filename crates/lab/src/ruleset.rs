@@ -12,7 +12,7 @@ use crate::learning::{summarize, LearningParams, LearningRun, RunSummary};
 use gaitlab_lcs::classifier::{ClassifierSystem, Rule, SensorRanges};
 
 /// The schema identifier written into every rule set file.
-pub const SCHEMA: &str = "gaitlab.ruleset/1";
+pub(crate) const SCHEMA: &str = "gaitlab.ruleset/1";
 
 /// The document as stored.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -124,7 +124,7 @@ impl RuleSetFile {
     /// from the current directory, or `None` for the embedded model. With `urdf_sha256`
     /// a relative `urdf` is relative to the rule set's directory; without it (an older
     /// rule set) to the current directory, as it was written.
-    pub fn urdf_path(&self, rules: &Path) -> Option<PathBuf> {
+    pub(crate) fn urdf_path(&self, rules: &Path) -> Option<PathBuf> {
         if self.urdf == gaitlab_core::oct1b::EMBEDDED_URDF_LABEL {
             return None;
         }
@@ -177,7 +177,7 @@ impl RuleSetFile {
     }
 
     /// Write atomically, the URDF named relative to `path`'s directory (see `urdf`).
-    pub fn save(&self, path: &Path) -> Result<(), RuleSetError> {
+    pub(crate) fn save(&self, path: &Path) -> Result<(), RuleSetError> {
         let text = self
             .placed_at(path)?
             .to_json()

@@ -18,7 +18,7 @@ use crate::files::{self, FileError};
 use crate::provenance::sha256_hex;
 
 /// The marker's file name, in the unit's directory.
-pub const MARKER: &str = "complete.json";
+pub(crate) const MARKER: &str = "complete.json";
 const SCHEMA: &str = "gaitlab-unit/1";
 
 /// `complete.json`.

@@ -15,7 +15,7 @@ use gaitlab_core::urdf::UrdfError;
 use gaitlab_physics::{PhysicsError, PhysicsInputs, PhysicsModel};
 
 /// The header of [`to_csv`]'s text.
-pub const HEADER: &str =
+pub(crate) const HEADER: &str =
     "step,command,stable,fell,x,y,theta,roll,pitch,height,feet,margin,duration";
 
 /// The body a walk runs on.
@@ -48,7 +48,7 @@ impl From<std::convert::Infallible> for WalkError {
 
 /// One step of a walk. Fields a body has no notion of are `None`.
 #[derive(Clone, Debug, PartialEq)]
-pub struct WalkRow {
+pub(crate) struct WalkRow {
     /// 0 for the starting configuration, then one per command.
     pub step: usize,
     pub command: Command,
@@ -76,7 +76,7 @@ pub struct WalkRow {
 /// Walk the commands of the file at `commands` (its first command is the starting
 /// configuration) open loop on `body`, built from `robot` (the boat takes only its
 /// URDF). Every input is checked before the first step.
-pub fn walk(
+pub(crate) fn walk(
     commands: &Path,
     robot: &PhysicsInputs,
     body: WalkBody,
@@ -177,7 +177,7 @@ fn row(step: usize, command: Command, o: &Observation, e: Extra) -> WalkRow {
 /// (heading from +x, counter-clockwise); roll, pitch in rad; height in m; feet as eight
 /// 0/1 digits in leg order L1..L4 R1..R4; margin in m; duration in s. A field the body
 /// does not report is empty. Every line ends in a newline.
-pub fn to_csv(rows: &[WalkRow]) -> String {
+pub(crate) fn to_csv(rows: &[WalkRow]) -> String {
     fn opt(v: Option<f64>) -> String {
         v.map_or(String::new(), |x| x.to_string())
     }

@@ -10,7 +10,7 @@ use gaitlab_core::progress::{Counter, Silent};
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_lab::grounding::{ground, measure, Grounding, Walk, POLICY_COMMANDS};
 use gaitlab_lab::learning::{learn, LearningParams};
-use gaitlab_lab::vetting::cycle::{boat_commands, find_cycle, screen, MAX_PERIOD};
+use gaitlab_lab::vetting::{boat_commands, find_cycle, screen, MAX_PERIOD};
 use gaitlab_physics::PhysicsSpec;
 use gaitlab_physics::{Overrides, PhysicsParams};
 use rand::SeedableRng;

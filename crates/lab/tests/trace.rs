@@ -10,7 +10,7 @@ use common::{learned, vet_with};
 use gaitlab_core::oct1b::OCT1B_URDF;
 use gaitlab_lab::provenance::sha256_hex;
 use gaitlab_lab::ruleset::{RuleSetFile, RuleSetText};
-use gaitlab_lab::vetting::trace::{read_traces, write_replay};
+use gaitlab_lab::vetting::{read_traces, write_replay};
 use gaitlab_lab::vetting::{write_vetting, VetSettings, Vetting, TRACE_SCHEMA};
 use gaitlab_lcs::episode::Mode;
 use gaitlab_physics::{Overrides, PhysicsParams};
@@ -66,11 +66,11 @@ fn a_trace_has_the_documented_fields_and_the_same_bytes_every_run() {
     let RuleSetText { file, text } = learned(4, 20, 30);
     let task = &file.params.task;
     let v = vetted(&file, &text, true);
-    let json = gaitlab_lab::vetting::trace::trace_json(&v, &v.traces[0], task);
+    let json = gaitlab_lab::vetting::trace_json(&v, &v.traces[0], task);
     let again = vetted(&file, &text, true);
     assert_eq!(
         json,
-        gaitlab_lab::vetting::trace::trace_json(&again, &again.traces[0], task),
+        gaitlab_lab::vetting::trace_json(&again, &again.traces[0], task),
         "the same trial gives the same trace bytes"
     );
     let t: Value = serde_json::from_str(&json).unwrap();

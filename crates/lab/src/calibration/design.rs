@@ -44,10 +44,10 @@ pub struct DesignSettings {
 /// it fits (docs/limits.md): three parameters (p/q, c_v, c_θ) from two channels, with
 /// enough moves over that that no single move decides them. A calibration that keeps
 /// fewer (e.g. a `min_margin` no stance meets) refuses to write its parameter file.
-pub const MIN_TRANSITIONS: usize = 8;
+pub(crate) const MIN_TRANSITIONS: usize = 8;
 
 /// Most moves a measured table may be measured from (each is a physics simulation).
-pub const MAX_TABLE_MOVES: usize = 100_000;
+pub(crate) const MAX_TABLE_MOVES: usize = 100_000;
 
 fn is_zero(n: &usize) -> bool {
     *n == 0
@@ -154,7 +154,7 @@ fn side_signatures() -> Vec<[usize; 5]> {
 
 /// The threshold ratio p/q above which a side moves (eq 18): (n11 + n22) / |n12 − n21|,
 /// `None` when the side has no net driving leg (it never moves).
-pub fn side_threshold(c: SideCounts) -> Option<f64> {
+pub(crate) fn side_threshold(c: SideCounts) -> Option<f64> {
     let drive = (c.n12 as i64 - c.n21 as i64).unsigned_abs();
     (drive > 0).then(|| (c.n11 + c.n22) as f64 / drive as f64)
 }

@@ -28,7 +28,7 @@ impl Sample {
 
     /// The sample of a move executed under `execution`: the counts of its power stroke,
     /// as the boat moves it ([`stroke_counts`]).
-    pub fn of_move(
+    pub(crate) fn of_move(
         execution: Execution,
         from: &Command,
         to: &Command,

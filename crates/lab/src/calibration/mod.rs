@@ -18,14 +18,15 @@
 //! `params_file` (the `--boat-params` file calibration writes and learning reads). The
 //! dependencies run one way: params_file -> residuals -> {fit, table} -> measure -> design.
 
-pub mod design;
-pub mod fit;
-pub mod measure;
-pub mod params_file;
-pub mod residuals;
-pub mod table;
+mod design;
+mod fit;
+mod measure;
+mod params_file;
+mod residuals;
+mod table;
 
-pub use design::{design, side_threshold, DesignSettings, Transition, MIN_TRANSITIONS};
+pub(crate) use design::MIN_TRANSITIONS;
+pub use design::{design, DesignSettings, Transition};
 pub use fit::{bootstrap, fit, Fit, Sample, Spread, Uncertainty};
 pub use measure::{measure, Measurement};
 pub use params_file::{load_params, BoatParamsError, BoatParamsFile, CalibrationRecord};

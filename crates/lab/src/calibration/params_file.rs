@@ -18,7 +18,7 @@ use gaitlab_core::execution::Controller;
 use gaitlab_physics::Overrides;
 
 /// The `schema` of a file `gaitlab calibrate` writes.
-pub const SCHEMA: &str = "gaitlab.boat-params/1";
+pub(crate) const SCHEMA: &str = "gaitlab.boat-params/1";
 
 /// Where the fitted parameters came from.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -70,7 +70,7 @@ pub enum BoatParamsError {
 
 impl BoatParamsFile {
     /// The file `gaitlab calibrate` writes for `calibration`.
-    pub fn from_calibration(c: &Calibration, record: CalibrationRecord) -> Self {
+    pub(crate) fn from_calibration(c: &Calibration, record: CalibrationRecord) -> Self {
         BoatParamsFile {
             schema: Some(SCHEMA.into()),
             boat: c.params.clone(),
@@ -80,7 +80,7 @@ impl BoatParamsFile {
     }
 
     /// Parse a document; `path` names it in errors.
-    pub fn from_toml(text: &str, path: &Path) -> Result<Self, BoatParamsError> {
+    pub(crate) fn from_toml(text: &str, path: &Path) -> Result<Self, BoatParamsError> {
         let invalid = |message: String| BoatParamsError::Invalid {
             path: path.to_path_buf(),
             message,
@@ -115,7 +115,7 @@ impl BoatParamsFile {
     }
 
     /// The TOML text, with a header saying what the file is.
-    pub fn to_toml(&self, path: &Path) -> Result<String, BoatParamsError> {
+    pub(crate) fn to_toml(&self, path: &Path) -> Result<String, BoatParamsError> {
         let body = toml::to_string(self).map_err(|e| BoatParamsError::Invalid {
             path: path.to_path_buf(),
             message: format!("cannot encode: {e}"),
@@ -127,7 +127,7 @@ impl BoatParamsFile {
     }
 
     /// Write atomically (a temporary file renamed into place).
-    pub fn write(&self, path: &Path) -> Result<(), BoatParamsError> {
+    pub(crate) fn write(&self, path: &Path) -> Result<(), BoatParamsError> {
         files::write_atomic(path, self.to_toml(path)?.as_bytes())?;
         Ok(())
     }

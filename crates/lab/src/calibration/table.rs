@@ -45,7 +45,7 @@ pub struct TableFit {
 /// Random moves for the table: from a stable stance to a different command, every
 /// stance and phase support at least `min_margin` inside (as the design), drawn with
 /// `seed`.
-pub fn random_moves(
+pub(crate) fn random_moves(
     robot: &RobotSpec,
     execution: Execution,
     moves: usize,
@@ -84,7 +84,7 @@ const TABLE_STREAM: u64 = 3;
 
 /// Measure `moves` random moves on `target` under `controller` and build the table;
 /// `linear` is the fitted linear boat its statistics are compared with.
-pub fn measure_table(
+pub(crate) fn measure_table(
     target: &PhysicsSpec,
     robot: &RobotSpec,
     controller: &Controller,
@@ -98,7 +98,7 @@ pub fn measure_table(
 }
 
 /// The table of measured moves with its held-out statistics.
-pub fn table_from(
+pub(crate) fn table_from(
     measured: &[Measurement],
     execution: Execution,
     linear: &BoatParams,
@@ -166,7 +166,7 @@ pub fn table_from(
 
 impl TableFit {
     /// One paragraph for `calibration.md` and the CLI.
-    pub fn markdown(&self) -> String {
+    pub(crate) fn markdown(&self) -> String {
         format!(
             "Measured table: {} moves, {} keys (power-stroke side signatures, mirror images pooled). \
              On the {} held-out moves ({:.0} % of them with a key the rest measured), RMS error \

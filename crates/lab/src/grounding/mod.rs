@@ -8,7 +8,9 @@
 //! legs boat (`boat.motion = "legs"`) moves by the legs form with gains refitted to every
 //! move measured so far.
 
-pub mod file;
+mod file;
+
+pub use file::{CorrectionsError, CorrectionsFile, CORRECTIONS_SCHEMA};
 
 use gaitlab_physics::PhysicsSpec;
 use rand::SeedableRng;
@@ -16,8 +18,8 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::learning::{more_episodes, LearningRun};
-use crate::vetting::cycle::{boat_commands, find_cycle, MAX_PERIOD};
 use crate::vetting::VetError;
+use crate::vetting::{boat_commands, find_cycle, MAX_PERIOD};
 use gaitlab_boat::corrections::{merge, Measurement};
 use gaitlab_boat::legs::{fit_gains, MotionForm};
 use gaitlab_core::action::Command;
@@ -28,7 +30,7 @@ use gaitlab_lcs::episode::{run_episode, Mode};
 use gaitlab_physics::PhysicsModel;
 
 /// The largest number of grounding rounds (docs/limits.md).
-pub const MAX_ROUNDS: usize = 50;
+pub(crate) const MAX_ROUNDS: usize = 50;
 /// Times the gait is walked on physics per round (the first pass from standing counts:
 /// its moves are the policy's too).
 pub const PASSES: usize = 4;

@@ -23,11 +23,11 @@ use gaitlab_lcs::classifier::ClassifierSystem;
 use gaitlab_lcs::episode::{run_episode, Mode};
 
 /// Commands the rule set runs frozen on its boat to settle into its gait.
-pub const BOAT_COMMANDS: usize = 200;
+pub(crate) const BOAT_COMMANDS: usize = 200;
 /// The longest gait cycle looked for, commands.
 pub const MAX_PERIOD: usize = 32;
 /// Gait cycles walked on each body; the first, from standing, is not measured.
-pub const CYCLES: usize = 6;
+pub(crate) const CYCLES: usize = 6;
 /// The random stream of the screen's boat run and walks (the trials use 0, 1, …).
 const STREAM: u64 = 1 << 32;
 
@@ -144,7 +144,7 @@ fn compose(a: Pose, (f, l, t): (f64, f64, f64)) -> Pose {
 
 /// The arc of the poses at the cycles' ends (the first is the end of the unmeasured
 /// cycle from standing), with the walk's falls.
-pub fn arc(ends: &[Pose], falls: usize, cycle_len: usize, task: &TaskParams) -> Option<Arc> {
+pub(crate) fn arc(ends: &[Pose], falls: usize, cycle_len: usize, task: &TaskParams) -> Option<Arc> {
     let k = ends.len().checked_sub(1).filter(|&k| k > 0)?;
     let mean = ends
         .windows(2)

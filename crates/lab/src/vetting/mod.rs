@@ -17,24 +17,23 @@
 //! those further down (.ci/check-circles): {write -> trace, run -> prediction} -> report
 //! -> {settings, cycle} -> {error, turn}.
 
-pub mod cycle;
-pub mod error;
-pub mod prediction;
-pub mod report;
-pub mod run;
-pub mod settings;
-pub mod trace;
-pub mod turn;
-pub mod write;
+mod cycle;
+mod error;
+mod prediction;
+mod report;
+mod run;
+mod settings;
+mod trace;
+mod turn;
+mod write;
 
-pub use cycle::{Arc, CycleScreen};
+pub use cycle::{boat_commands, find_cycle, screen, Arc, CycleScreen, MAX_PERIOD};
 pub use error::VetError;
-pub use prediction::boat_prediction;
 pub use report::{
     BoatPrediction, ContactStats, TrialFrames, TrialReport, Verdict, VetParameters, VetReport,
     VetStep, Vetting,
 };
 pub use run::{vet, vet_with_boat};
-pub use settings::{VetSettings, SCHEMA, VERDICT_RULE};
-pub use trace::{read_traces, write_traces, TraceError, TRACE_SCHEMA};
+pub use settings::{VetSettings, DEFAULT_FRAME_EVERY, SCHEMA};
+pub use trace::{read_traces, trace_json, write_replay, TraceError, REPLAY_PAGE, TRACE_SCHEMA};
 pub use write::write_vetting;

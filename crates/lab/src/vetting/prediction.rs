@@ -81,7 +81,7 @@ fn prediction_sums(
 
 /// The boat's prediction error over all trials of a vetting, its moves executed under
 /// `execution` (the legs boat on `robot`).
-pub fn boat_prediction(
+pub(crate) fn boat_prediction(
     steps: &[VetStep],
     task: &TaskParams,
     boat: &BoatParams,

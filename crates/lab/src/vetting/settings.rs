@@ -8,7 +8,7 @@ use gaitlab_lcs::episode::Mode;
 pub const SCHEMA: &str = "gaitlab.vetting/2";
 
 /// The verdict rule, as stated in every report.
-pub const VERDICT_RULE: &str = "a trial passes when the robot reaches the goal within the \
+pub(crate) const VERDICT_RULE: &str = "a trial passes when the robot reaches the goal within the \
 task's max_steps commands and no command ends in a fall (a configuration the physics model \
 finds statically unstable: tipped over, fewer than three feet in contact, or the centre of \
 mass outside their support polygon); the rule set passes when every trial passes. A command \

@@ -25,7 +25,7 @@ pub const TRACE_SCHEMA: &str = "gaitlab.trace/1";
 pub const REPLAY_PAGE: &str = "replay.html";
 
 /// File name of trial `trial`'s trace.
-pub fn trace_name(trial: usize) -> String {
+pub(crate) fn trace_name(trial: usize) -> String {
     format!("trace-{trial}.json")
 }
 
@@ -177,7 +177,7 @@ pub fn trace_json(v: &Vetting, t: &TrialFrames, task: &TaskParams) -> String {
 
 /// Write `trace-<trial>.json` for every recorded trial of `v` and the page playing them
 /// (`replay.html`) into `dir`; nothing when the vetting recorded no frames.
-pub fn write_traces(dir: &Path, v: &Vetting, task: &TaskParams) -> Result<(), OutputError> {
+pub(crate) fn write_traces(dir: &Path, v: &Vetting, task: &TaskParams) -> Result<(), OutputError> {
     if v.traces.is_empty() {
         return Ok(());
     }
