@@ -1,5 +1,5 @@
 //! Deployment: the last hop. A rule set runs the robot (or the virtual robot) over the
-//! servo bus, but only through the gate ([`gate`]): a passing vetting report whose hashes
+//! servo bus, but only through the gate (`gate`): a passing vetting report whose hashes
 //! match what is deployed now (the exact rule set bytes, the URDF text, the report's own
 //! parameters), whose controller is the rule set's, made the way deploy runs (frozen, the
 //! URDF's robot, the built-in physics), and whose vetting, re-run now, reproduces it bit
@@ -10,12 +10,20 @@
 //!
 //! [`deploy`] is `gaitlab deploy`: everything it needs is checked before the robot moves
 //! (the gate, the controller, the hardware map, `--commands`, the output directory, the
-//! port); then it runs, streaming run.csv ([`log`]); on every stop it switches the torque
+//! port); then it runs, streaming run.csv (`log`); on every stop it switches the torque
 //! off and reads it back from every servo; then it writes leg_angles.svg and deploy.json.
+//!
+//! Public surface: [`deploy`] with its [`DeployRequest`], [`DeployIo`], [`DeployOutcome`]
+//! and [`DeployError`] (and the [`Refusal`] and [`DeployRecord`] these carry), and
+//! [`load_hardware`] (the virtual robot reads the same hardware map); the gate, the log
+//! and the hardware map's loading are crate-private modules (`unreachable_pub` keeps
+//! them so).
 
-pub mod gate;
-pub mod hardware;
-pub mod log;
+#![warn(unreachable_pub)]
+
+mod gate;
+mod hardware;
+mod log;
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -26,9 +34,10 @@ use rand_chacha::ChaCha8Rng;
 
 use gaitlab_boat::{BoatModel, BoatParams};
 use gaitlab_core::body::{Body, Observation, Pose};
-use gaitlab_core::interruptible::Interruptible;
+use gaitlab_core::progress::Progress;
 use gaitlab_core::task::TaskParams;
 use gaitlab_core::urdf::{self, UrdfError};
+use gaitlab_core::Interruptible;
 use gaitlab_lab::files::{self, FileError, PlotWriteError};
 use gaitlab_lab::inputs::{self, InputError};
 use gaitlab_lab::outputs::OutputError;
@@ -42,13 +51,17 @@ use gaitlab_servo::link::{DryRunLink, Link, LoopbackLink, SerialLink};
 use gaitlab_servo::serial_robot::{self, Cycle, SerialError, SerialRobot};
 use gaitlab_servo::virtual_servos::VirtualServos;
 
-pub use gate::{check, check_as_deployed, reverify, Deployment, Refusal, RuleSet, Urdf};
-pub use log::{DeployRecord, LogRow, RunLog, LOG_HEADER};
+use gate::{check, check_as_deployed, reverify, Deployment, RuleSet, Urdf};
+use log::RunLog;
+
+pub use gate::Refusal;
+pub use hardware::load_hardware;
+pub use log::DeployRecord;
 
 /// Most commands one deployment runs: its log in memory and on disk stays small (run.csv
 /// about 300 bytes a command, 30 MB at the bound), and at the bus's 200 cycles a second
 /// it is more than eight minutes of walking. A longer run is several deployments.
-pub const MAX_COMMANDS: usize = 100_000;
+pub(crate) const MAX_COMMANDS: usize = 100_000;
 
 /// The rule set's own parameters for a frozen run of `commands` commands.
 pub(crate) fn frozen_task(rules: &RuleSetFile, commands: usize) -> TaskParams {
@@ -86,12 +99,10 @@ pub struct DeployRequest<'a> {
 pub struct DeployIo<'a> {
     /// Set by SIGINT or SIGTERM: the run stops at the next command, torque off.
     pub stop: Arc<AtomicBool>,
-    /// Told the --force-unvetted warning, before the robot moves.
-    pub warn: &'a dyn Fn(&str),
-    /// Told what takes time before the robot moves (the re-run of the vetting).
-    pub note: &'a dyn Fn(&str),
-    /// Called after every command of the re-run vetting (a progress bar).
-    pub on_command: &'a (dyn Fn() + Sync),
+    /// Warned of a deployment without the gate (--force-unvetted) before the robot moves;
+    /// noted what takes time before it moves (the re-run of the vetting), and ticked
+    /// after every command of that re-run.
+    pub progress: &'a dyn Progress,
     /// Where a dry run prints every packet, as hex, one per line.
     pub packets: Box<dyn std::io::Write + Send>,
 }
@@ -242,7 +253,7 @@ pub fn deploy(request: &DeployRequest, io: DeployIo) -> Result<DeployOutcome, De
         (None, _) => Some("no vetting report given".to_string()),
     };
     if let Some(why) = &gate_refusal {
-        (io.warn)(&unvetted_warning(r.rules, why));
+        io.progress.warn(&unvetted_warning(r.rules, why));
     }
     let port = r.port.map_or_else(|| map.port.clone(), str::to_string);
     let seed = r.seed.unwrap_or(file.seed);
@@ -334,12 +345,12 @@ fn pass_gate(
     };
     check(&d)?;
     let (trials, rules_label) = (report.parameters.trials, rules.label);
-    (io.note)(&format!(
+    io.progress.note(&format!(
         "re-running the vetting of {rules_label} ({trials} trial{}, up to {} commands each) before the robot moves…",
         if trials == 1 { "" } else { "s" },
         report.parameters.task.max_steps
     ));
-    reverify(&d, io.on_command)?;
+    reverify(&d, io.progress)?;
     Ok(())
 }
 

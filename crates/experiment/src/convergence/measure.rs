@@ -11,9 +11,10 @@ use serde::Serialize;
 use gaitlab_core::action::{Command, LegAction, N_LEGS};
 use gaitlab_core::body::{Body, Pose};
 use gaitlab_core::execution::Controller;
+use gaitlab_core::progress::Progress;
 use gaitlab_core::robot::RobotSpec;
-use gaitlab_lab::calibration::design::{design, DesignSettings};
-use gaitlab_lab::calibration::measure::measure;
+use gaitlab_lab::calibration::measure;
+use gaitlab_lab::calibration::{design, DesignSettings};
 use gaitlab_lab::ruleset::RuleSetText;
 use gaitlab_lab::vetting::{self, VetError, VetSettings};
 use gaitlab_lcs::episode::Mode;
@@ -33,7 +34,7 @@ pub struct Example1 {
 }
 
 /// Run Example 1 on a model built by `target`.
-pub fn example_1(target: &PhysicsSpec) -> Result<Example1, PhysicsError> {
+pub(crate) fn example_1(target: &PhysicsSpec) -> Result<Example1, PhysicsError> {
     let mut m = target.model()?;
     let start = m.reset(&Command::STANDING, Pose::default())?;
     let to = Command([LegAction::BackDown; N_LEGS]);
@@ -52,7 +53,7 @@ pub fn example_1(target: &PhysicsSpec) -> Result<Example1, PhysicsError> {
 
 /// Verdicts of commands executed from standing, with what they cost.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Standing {
+pub(crate) struct Standing {
     /// Whether each command's move ended statically stable, in sample order.
     pub stable: Vec<bool>,
     /// Simulated time, s, and physics steps, over all the commands (resets included).
@@ -64,11 +65,12 @@ pub struct Standing {
 }
 
 /// Reset each command's model in `11111111`, execute the command (no set-back: the
-/// verdict is the move's), and record whether it ended stable. `on_done` after each.
-pub fn from_standing(
+/// verdict is the move's), and record whether it ended stable. `progress` ticks after
+/// each.
+pub(crate) fn from_standing(
     target: &PhysicsSpec,
     commands: &[Command],
-    on_done: &(dyn Fn() + Sync),
+    progress: &dyn Progress,
 ) -> Result<Standing, PhysicsError> {
     target.model()?;
     let runs: Vec<_> = commands
@@ -78,7 +80,7 @@ pub fn from_standing(
             let mut m = target.model()?;
             m.reset(&Command::STANDING, Pose::default())?;
             let o = m.move_to(c)?;
-            on_done();
+            progress.tick();
             Ok::<_, PhysicsError>((
                 o.stable,
                 m.sim_time(),
@@ -104,15 +106,15 @@ pub fn from_standing(
 }
 
 /// One designed move: (forward cm, sideways cm, rotation degrees, ended unstable).
-pub type Move = (f64, f64, f64, bool);
+pub(crate) type Move = (f64, f64, f64, bool);
 
 /// The calibration design's transitions (seed 1, margins of 2 cm, so none should fall),
 /// each from its settled `from` stance.
-pub fn design_moves(
+pub(crate) fn design_moves(
     target: &PhysicsSpec,
     robot: &RobotSpec,
     transitions: usize,
-    on_done: &(dyn Fn() + Sync),
+    progress: &dyn Progress,
 ) -> Result<Vec<Move>, PhysicsError> {
     let settings = DesignSettings {
         transitions,
@@ -120,7 +122,7 @@ pub fn design_moves(
     };
     let controller = Controller::default();
     let moves = design(robot, &settings, controller.execution);
-    Ok(measure(target, &moves, &controller, on_done)?
+    Ok(measure(target, &moves, &controller, progress)?
         .into_iter()
         .map(|m| (m.dv_cm, m.lateral_cm, m.dtheta_deg, m.fell))
         .collect())
@@ -138,11 +140,11 @@ pub struct RuleSetRun {
 }
 
 /// Vet every rule set once in `mode` (the vetting's other defaults), in parallel.
-pub fn vet_rule_sets(
+pub(crate) fn vet_rule_sets(
     target: &PhysicsSpec,
     rule_sets: &[RuleSetText],
     mode: Mode,
-    on_command: &(dyn Fn() + Sync),
+    progress: &dyn Progress,
 ) -> Result<Vec<RuleSetRun>, VetError> {
     let settings = VetSettings {
         mode,
@@ -157,7 +159,7 @@ pub fn vet_rule_sets(
                 &format!("seed-{}/rules.json", file.seed),
                 target,
                 &settings,
-                on_command,
+                progress,
             )?;
             let t = &v.report.trials[0];
             Ok(RuleSetRun {

@@ -18,14 +18,15 @@
 //! `params_file` (the `--boat-params` file calibration writes and learning reads). The
 //! dependencies run one way: params_file -> residuals -> {fit, table} -> measure -> design.
 
-pub mod design;
-pub mod fit;
-pub mod measure;
-pub mod params_file;
-pub mod residuals;
-pub mod table;
+mod design;
+mod fit;
+mod measure;
+mod params_file;
+mod residuals;
+mod table;
 
-pub use design::{design, side_threshold, DesignSettings, Transition, MIN_TRANSITIONS};
+pub(crate) use design::MIN_TRANSITIONS;
+pub use design::{design, DesignSettings, Transition};
 pub use fit::{bootstrap, fit, Fit, Sample, Spread, Uncertainty};
 pub use measure::{measure, Measurement};
 pub use params_file::{load_params, BoatParamsError, BoatParamsFile, CalibrationRecord};
@@ -39,6 +40,7 @@ use crate::outputs::{self, OutputError};
 use crate::provenance::{sha256_hex, Hashed};
 use gaitlab_boat::BoatParams;
 use gaitlab_core::execution::Controller;
+use gaitlab_core::progress::Progress;
 use gaitlab_physics::PhysicsError;
 use gaitlab_plot::{self as plot, PredictionPanel};
 
@@ -73,14 +75,14 @@ pub fn run(
     base: &BoatParams,
     settings: &DesignSettings,
     controller: &Controller,
-    on_done: &(dyn Fn() + Sync),
+    progress: &dyn Progress,
 ) -> Result<(Calibration, CalibrationRecord), CalibrationError> {
     settings.validate().map_err(CalibrationError::Settings)?;
     // The design's stability filter uses the robot measured, overrides included.
     let (robot, model) = target.robot_and_model()?;
     let physics = model.params().clone();
     let transitions = design(&robot, settings, controller.execution);
-    let measured = measure(target, &transitions, controller, on_done)?;
+    let measured = measure(target, &transitions, controller, progress)?;
     let fitted = measured.iter().filter(|m| !m.fell).count();
     if fitted < MIN_TRANSITIONS {
         return Err(CalibrationError::TooFewTransitions {
@@ -99,7 +101,7 @@ pub fn run(
             controller,
             &c.params,
             (settings.table_moves, settings.min_margin, settings.seed),
-            on_done,
+            progress,
         )?;
         c.params.table = entries;
         c.table_fit = Some(fit);

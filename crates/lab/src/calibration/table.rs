@@ -16,6 +16,7 @@ use gaitlab_boat::table::{build_table, move_key, MeasuredMove, MotionEntry, Moti
 use gaitlab_boat::{phase_supports, predict, stroke_counts, BoatParams};
 use gaitlab_core::action::{Command, N_COMMANDS};
 use gaitlab_core::execution::{Controller, Execution};
+use gaitlab_core::progress::Progress;
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_core::stability::MarginTable;
 use gaitlab_physics::PhysicsError;
@@ -44,7 +45,7 @@ pub struct TableFit {
 /// Random moves for the table: from a stable stance to a different command, every
 /// stance and phase support at least `min_margin` inside (as the design), drawn with
 /// `seed`.
-pub fn random_moves(
+pub(crate) fn random_moves(
     robot: &RobotSpec,
     execution: Execution,
     moves: usize,
@@ -83,21 +84,21 @@ const TABLE_STREAM: u64 = 3;
 
 /// Measure `moves` random moves on `target` under `controller` and build the table;
 /// `linear` is the fitted linear boat its statistics are compared with.
-pub fn measure_table(
+pub(crate) fn measure_table(
     target: &PhysicsSpec,
     robot: &RobotSpec,
     controller: &Controller,
     linear: &BoatParams,
     (moves, min_margin, seed): (usize, f64, u64),
-    on_done: &(dyn Fn() + Sync),
+    progress: &dyn Progress,
 ) -> Result<(Vec<MotionEntry>, TableFit), PhysicsError> {
     let design = random_moves(robot, controller.execution, moves, min_margin, seed);
-    let measured = measure(target, &design, controller, on_done)?;
+    let measured = measure(target, &design, controller, progress)?;
     Ok(table_from(&measured, controller.execution, linear))
 }
 
 /// The table of measured moves with its held-out statistics.
-pub fn table_from(
+pub(crate) fn table_from(
     measured: &[Measurement],
     execution: Execution,
     linear: &BoatParams,
@@ -165,7 +166,7 @@ pub fn table_from(
 
 impl TableFit {
     /// One paragraph for `calibration.md` and the CLI.
-    pub fn markdown(&self) -> String {
+    pub(crate) fn markdown(&self) -> String {
         format!(
             "Measured table: {} moves, {} keys (power-stroke side signatures, mirror images pooled). \
              On the {} held-out moves ({:.0} % of them with a key the rest measured), RMS error \

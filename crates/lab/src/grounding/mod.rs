@@ -8,7 +8,9 @@
 //! legs boat (`boat.motion = "legs"`) moves by the legs form with gains refitted to every
 //! move measured so far.
 
-pub mod file;
+mod file;
+
+pub use file::{CorrectionsError, CorrectionsFile, CORRECTIONS_SCHEMA};
 
 use gaitlab_physics::PhysicsSpec;
 use rand::SeedableRng;
@@ -16,19 +18,19 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::learning::{more_episodes, LearningRun};
-use crate::vetting::cycle::{boat_commands, find_cycle, MAX_PERIOD};
 use crate::vetting::VetError;
+use crate::vetting::{boat_commands, find_cycle, MAX_PERIOD};
 use gaitlab_boat::corrections::{merge, Measurement};
 use gaitlab_boat::legs::{fit_gains, MotionForm};
 use gaitlab_core::action::Command;
 use gaitlab_core::body::Body;
-use gaitlab_core::history::EpisodeRecord;
+use gaitlab_core::progress::Progress;
 use gaitlab_core::robot::RobotSpec;
 use gaitlab_lcs::episode::{run_episode, Mode};
 use gaitlab_physics::PhysicsModel;
 
 /// The largest number of grounding rounds (docs/limits.md).
-pub const MAX_ROUNDS: usize = 50;
+pub(crate) const MAX_ROUNDS: usize = 50;
 /// Times the gait is walked on physics per round (the first pass from standing counts:
 /// its moves are the policy's too).
 pub const PASSES: usize = 4;
@@ -226,7 +228,7 @@ pub fn ground(
     target: &PhysicsSpec,
     family: &[PhysicsSpec],
     g: &Grounding,
-    on_episode: &mut dyn FnMut(&EpisodeRecord),
+    progress: &dyn Progress,
 ) -> Result<Vec<Round>, VetError> {
     let mut bodies = vec![target.model()?];
     if g.family {
@@ -284,7 +286,7 @@ pub fn ground(
         let mut rng = ChaCha8Rng::seed_from_u64(run.seed);
         rng.set_stream(round_stream(r));
         let before = run.history.len();
-        more_episodes(run, &mut boat, &mut rng, g.episodes, on_episode)
+        more_episodes(run, &mut boat, &mut rng, g.episodes, progress)
             .unwrap_or_else(|never| match never {});
         rounds.push(Round {
             round: r,
