@@ -7,12 +7,12 @@ use gaitlab_physics::PhysicsSpec;
 use std::path::Path;
 
 use crate::family::family_dir;
-use crate::family::run_family;
+use crate::family::{run_family, FamilyVet};
 use crate::file::{ExperimentError, ExperimentFile};
 use crate::part::{Part, Todo};
 use crate::resume::{self, LearnedUnit};
 use crate::summary::{ExperimentResult, WallTime};
-use crate::sweep::{run_sweep, sweep_label, write_sweep};
+use crate::sweep::{run_sweep, sweep_label, write_sweep, SweepRow};
 use crate::transfer::{tick_read_back, vet_one, Transfer};
 use crate::units::{vetting_hash, Units};
 use gaitlab_lab::files::{self};
@@ -168,53 +168,11 @@ pub fn run_part(
             None => seed_rules.push(None),
         }
     }
-    // Every rule set of the run, if every seed is learned (the sweep and the family
-    // vet them all).
-    let rule_sets: Option<Vec<RuleSetText>> = seed_rules.iter().cloned().collect();
-
-    let mut transfers = Vec::new();
-    let mut sweep = Vec::new();
-    let mut family = Vec::new();
-    let mut vetting_s = 0.0;
-    if exp.vet.enabled {
-        let per_pass = (exp.seeds.len() * exp.vet.trials * exp.task.max_steps) as u64;
-        let passes = 1
-            + exp.sweep.as_ref().map_or(0, |s| s.values.len()) as u64
-            + exp.family.as_ref().map_or(0, |f| f.robots) as u64;
-        progress.start(Phase::Vetting, per_pass * passes);
-        let target = nominal;
-        let started = Instant::now();
-        transfers = vet_nominal(exp, &key, &seed_rules, out, part, &target, progress)?;
-        match &rule_sets {
-            Some(rule_sets) => {
-                let units = Units {
-                    exp,
-                    key: &key,
-                    rule_sets,
-                    out,
-                    part,
-                };
-                if let Some(sw) = &exp.sweep {
-                    sweep = run_sweep(&units, sw, &target, progress)?;
-                }
-                if let Some(fam) = &exp.family {
-                    family = run_family(&units, fam, &target, progress)?;
-                }
-            }
-            // Not every seed learned yet (another shard's): this part's sweep and family
-            // units wait; the audit lists them all as missing.
-            None => {
-                for (j, dir) in all_seeds_units(exp, out).iter().enumerate() {
-                    match part.all_seeds_unit(j) {
-                        Todo::Do => part.note_pending(dir),
-                        Todo::Read => part.note_missing(dir),
-                        Todo::Skip => {}
-                    }
-                }
-            }
-        }
-        vetting_s = started.elapsed().as_secs_f64();
-    }
+    let vetted = if exp.vet.enabled {
+        vet_part(exp, &key, &seed_rules, out, part, &nominal, progress)?
+    } else {
+        Vetted::default()
+    };
     if !part.writes_tables() {
         return Ok(None);
     }
@@ -222,36 +180,109 @@ pub fn run_part(
         name: exp.name.clone(),
         episodes: exp.episodes,
         runs: summaries,
-        transfers: transfers.into_iter().flatten().collect(),
-        sweep,
-        family,
+        transfers: vetted.transfers.into_iter().flatten().collect(),
+        sweep: vetted.sweep,
+        family: vetted.family,
         wall: WallTime {
             learning_s,
-            vetting_s,
+            vetting_s: vetted.seconds,
         },
-        learned: format!(
-            "on the {} model{}",
-            match exp.learn_on {
-                LearnOn::Boat => "boat",
-                LearnOn::Physics => "physics",
-            },
-            match exp.fine_tune_episodes {
-                0 => String::new(),
-                k => format!(", then {k} on the physics model"),
-            },
-        ) + &match exp.grounding.rounds {
-            0 => String::new(),
-            r => format!(
-                ", then {r} grounding rounds of {} episodes on the corrected boat",
-                exp.grounding.episodes
-            ),
-        },
+        learned: learned_how(exp),
     };
     write_summary(exp, &result, &trajs, out)?;
     if let Some(sw) = &exp.sweep {
         write_sweep(exp, sw, &result.sweep, out)?;
     }
     Ok(Some(result))
+}
+
+/// What the vetting of a part gave: the nominal transfers (`None` for a seed this part
+/// did not learn), the sweep's and the family's rows, and the wall time.
+#[derive(Default)]
+struct Vetted {
+    transfers: Vec<Option<Transfer>>,
+    sweep: Vec<SweepRow>,
+    family: Vec<FamilyVet>,
+    seconds: f64,
+}
+
+/// Vet the part's rule sets on the nominal robot, then (once every seed is learned)
+/// over the sweep and the family, announcing the whole command budget first.
+fn vet_part(
+    exp: &ExperimentFile,
+    key: &str,
+    seed_rules: &[Option<RuleSetText>],
+    out: &Path,
+    part: &Part,
+    target: &PhysicsSpec,
+    progress: &dyn Progress,
+) -> Result<Vetted, ExperimentError> {
+    let per_pass = (exp.seeds.len() * exp.vet.trials * exp.task.max_steps) as u64;
+    let passes = 1
+        + exp.sweep.as_ref().map_or(0, |s| s.values.len()) as u64
+        + exp.family.as_ref().map_or(0, |f| f.robots) as u64;
+    progress.start(Phase::Vetting, per_pass * passes);
+    let started = Instant::now();
+    let transfers = vet_nominal(exp, key, seed_rules, out, part, target, progress)?;
+    // Every rule set of the run, if every seed is learned (the sweep and the family
+    // vet them all).
+    let rule_sets: Option<Vec<RuleSetText>> = seed_rules.iter().cloned().collect();
+    let (mut sweep, mut family) = (Vec::new(), Vec::new());
+    match &rule_sets {
+        Some(rule_sets) => {
+            let units = Units {
+                exp,
+                key,
+                rule_sets,
+                out,
+                part,
+            };
+            if let Some(sw) = &exp.sweep {
+                sweep = run_sweep(&units, sw, target, progress)?;
+            }
+            if let Some(fam) = &exp.family {
+                family = run_family(&units, fam, target, progress)?;
+            }
+        }
+        // Not every seed learned yet (another shard's): this part's sweep and family
+        // units wait; the audit lists them all as missing.
+        None => {
+            for (j, dir) in all_seeds_units(exp, out).iter().enumerate() {
+                match part.all_seeds_unit(j) {
+                    Todo::Do => part.note_pending(dir),
+                    Todo::Read => part.note_missing(dir),
+                    Todo::Skip => {}
+                }
+            }
+        }
+    }
+    Ok(Vetted {
+        transfers,
+        sweep,
+        family,
+        seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// How the run's rule sets were learned, as the summary says it.
+fn learned_how(exp: &ExperimentFile) -> String {
+    format!(
+        "on the {} model{}",
+        match exp.learn_on {
+            LearnOn::Boat => "boat",
+            LearnOn::Physics => "physics",
+        },
+        match exp.fine_tune_episodes {
+            0 => String::new(),
+            k => format!(", then {k} on the physics model"),
+        },
+    ) + &match exp.grounding.rounds {
+        0 => String::new(),
+        r => format!(
+            ", then {r} grounding rounds of {} episodes on the corrected boat",
+            exp.grounding.episodes
+        ),
+    }
 }
 
 /// The directories of the units that vet every rule set, in their order: the sweep's
