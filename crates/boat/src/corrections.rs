@@ -13,6 +13,8 @@ use std::collections::HashMap;
 
 use serde::{Deserialize, Serialize};
 
+use crate::table::check_motion;
+
 use gaitlab_core::action::{Command, N_LEGS};
 
 /// One measured move (`[[boat.corrections]]`).
@@ -200,22 +202,11 @@ pub fn validate(entries: &[Correction]) -> Result<(), String> {
     let mut seen = HashMap::new();
     for (i, c) in entries.iter().enumerate() {
         let at = format!("boat.corrections[{i}]");
-        let values = [
-            c.dv_cm,
-            c.lateral_cm,
-            c.dtheta_deg,
-            c.sd_dv_cm,
-            c.sd_lateral_cm,
-            c.sd_dtheta_deg,
-        ];
-        if values.iter().any(|v| !v.is_finite()) {
-            return Err(format!(
-                "{at}: every displacement and spread must be finite"
-            ));
-        }
-        if c.sd_dv_cm < 0.0 || c.sd_lateral_cm < 0.0 || c.sd_dtheta_deg < 0.0 {
-            return Err(format!("{at}: spreads must be ≥ 0"));
-        }
+        check_motion(
+            &at,
+            [c.dv_cm, c.lateral_cm, c.dtheta_deg],
+            [c.sd_dv_cm, c.sd_lateral_cm, c.sd_dtheta_deg],
+        )?;
         if c.moves == 0 || c.falls > c.moves {
             return Err(format!(
                 "{at}: moves must be at least 1 and falls at most moves, got {} and {}",

@@ -176,27 +176,31 @@ impl MotionIndex {
     }
 }
 
+/// Check one measured move's motion, named `at`: its displacements (forward, sideways,
+/// turn) and their spreads finite, the spreads ≥ 0. The table and the grounding
+/// corrections hold the same measured values.
+pub(crate) fn check_motion(at: &str, motion: [f64; 3], spreads: [f64; 3]) -> Result<(), String> {
+    if motion.iter().chain(&spreads).any(|v| !v.is_finite()) {
+        return Err(format!(
+            "{at}: every displacement and spread must be finite"
+        ));
+    }
+    if spreads.iter().any(|&sd| sd < 0.0) {
+        return Err(format!("{at}: spreads must be ≥ 0"));
+    }
+    Ok(())
+}
+
 /// Check a table; the message names the entry.
 pub(crate) fn validate(entries: &[MotionEntry]) -> Result<(), String> {
     let mut seen = HashMap::new();
     for (i, e) in entries.iter().enumerate() {
         let at = format!("boat.table[{i}]");
-        let values = [
-            e.dv_cm,
-            e.lateral_cm,
-            e.dtheta_deg,
-            e.sd_dv_cm,
-            e.sd_lateral_cm,
-            e.sd_dtheta_deg,
-        ];
-        if values.iter().any(|v| !v.is_finite()) {
-            return Err(format!(
-                "{at}: every displacement and spread must be finite"
-            ));
-        }
-        if e.sd_dv_cm < 0.0 || e.sd_lateral_cm < 0.0 || e.sd_dtheta_deg < 0.0 {
-            return Err(format!("{at}: spreads must be ≥ 0"));
-        }
+        check_motion(
+            &at,
+            [e.dv_cm, e.lateral_cm, e.dtheta_deg],
+            [e.sd_dv_cm, e.sd_lateral_cm, e.sd_dtheta_deg],
+        )?;
         let legs = |d: i32, f: u32| d.unsigned_abs() + f <= 4;
         if !legs(e.left_drive, e.left_fixed) || !legs(e.right_drive, e.right_fixed) {
             return Err(format!(
@@ -217,6 +221,17 @@ pub(crate) fn validate(entries: &[MotionEntry]) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_move_needs_finite_motion_and_non_negative_spreads() {
+        assert!(check_motion("m", [1.0, -0.5, 3.0], [0.0, 0.1, 0.2]).is_ok());
+        let e = check_motion("m", [1.0, f64::NAN, 3.0], [0.0; 3]).unwrap_err();
+        assert_eq!(e, "m: every displacement and spread must be finite");
+        let e = check_motion("m", [1.0; 3], [0.0, f64::INFINITY, 0.0]).unwrap_err();
+        assert_eq!(e, "m: every displacement and spread must be finite");
+        let e = check_motion("m", [1.0; 3], [0.0, 0.0, -0.1]).unwrap_err();
+        assert_eq!(e, "m: spreads must be ≥ 0");
+    }
 
     fn mv(l: SideKey, r: SideKey, dv: f64, lat: f64, th: f64) -> MeasuredMove {
         MeasuredMove {
